@@ -1,0 +1,67 @@
+"""The root ``durumi-fdi`` command group and the conventions every sub-command shares.
+
+Each sub-command lives in its own module of this package and registers itself on :data:`main`
+with ``@main.command()``. Conventions: ``--help`` everywhere; ``--json`` prints the result as one
+JSON document on stdout; human text and progress go to stderr; a :class:`DurumiError` becomes one
+line ``durumi-fdi: error: <file>: <place>: <problem>`` on stderr and its ``exit_code``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from functools import wraps
+from typing import Any
+
+import click
+
+from durumi_fdi import __version__
+from durumi_fdi.errors import DurumiError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="durumi-fdi")
+def main() -> None:
+    """Fault detection and isolation of UAV control surfaces from flight logs.
+
+    Stages: ingest -> segment -> estimate -> detect, over MCAP files; review in Rerun; export
+    labelled Parquet datasets; run many logs with batch. `durumi-fdi demo` shows the whole chain.
+    """
+
+
+json_option = click.option("--json", "as_json", is_flag=True, help="Print the result as JSON on stdout.")
+
+
+def emit(result: Any, as_json: bool, human: Callable[[Any], str] | None = None) -> None:
+    """Print ``result`` as JSON (stdout) or as human text (stdout) from ``human(result)``."""
+    if as_json:
+        click.echo(json.dumps(result, indent=2, default=_jsonable))
+    elif human is not None:
+        click.echo(human(result))
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if hasattr(obj, "__fspath__"):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn :class:`DurumiError` into one clear line on stderr and a non-zero exit."""
+
+    @wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except DurumiError as e:
+            click.echo(f"durumi-fdi: error: {e.message}", err=True)
+            sys.exit(e.exit_code)
+
+    return wrapper

@@ -1,0 +1,1 @@
+"""Frequency-domain equation-error estimation of stability and control derivatives (paper Sec. 2.1)."""
