@@ -1,0 +1,38 @@
+"""``durumi-fdi ingest``: a raw log into canonical MCAP channels."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from durumi_fdi.cli.app import emit, handle_errors, json_option, main
+
+
+def _human(s: dict) -> str:
+    rows = [f"wrote {s['output']} ({s['format']}, {s['duration_s']} s, {s['completeness']})"]
+    rows += [f"  {t:<18} {c['messages']:>8} msgs  {c['rate_hz']:>8.2f} Hz" for t, c in s["channels"].items()]
+    if s["notes"]:
+        rows.append(f"  notes: {s['notes']}")
+    return "\n".join(rows)
+
+
+@main.command()
+@click.argument("log", type=click.Path(path_type=Path))
+@click.option("-o", "--out", type=click.Path(path_type=Path), required=True, help="Output MCAP file.")
+@click.option("--format", "fmt", default=None, help="Log format (csv, alfa, ulog, dataflash); detected if omitted.")
+@click.option("--aircraft", default=None, help="Aircraft name under pipeline/aircraft or a TOML path.")
+@click.option("--column-map", type=click.Path(path_type=Path), default=None,
+              help="TOML [columns] map for CSV logs whose columns are named otherwise.")
+@json_option
+@handle_errors
+def ingest(log: Path, out: Path, fmt: str | None, aircraft: str | None, column_map: Path | None,
+           as_json: bool) -> None:
+    """Read a raw flight LOG and write its canonical channels to an MCAP file.
+
+    Inputs are never modified; the output is written to a temporary file and renamed when complete.
+    """
+    from durumi_fdi.jobs.ingest import ingest_file
+
+    summary = ingest_file(log, out, format=fmt, aircraft=aircraft, column_map=column_map)
+    emit(summary, as_json, _human) if as_json else click.echo(_human(summary), err=True)
