@@ -1,0 +1,107 @@
+"""Run the whole stage graph on one raw log, in memory, writing one MCAP at the end.
+
+``run_log`` is what ``durumi-fdi run`` and every batch task call: it takes paths, returns a small
+JSON-able summary, never raises for a bad log (the summary says ``failed`` and why), and writes its
+output atomically, so a retried or interrupted task is harmless. A log whose output already records
+the same input digest and parameters is ``skipped``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from durumi_fdi import names
+from durumi_fdi.errors import DurumiError
+from durumi_fdi.flight import Flight
+from durumi_fdi.jobs.stages import STAGES, Context, load_graph, load_params
+from durumi_fdi.mcapio import is_up_to_date, write_flight
+from durumi_fdi.mcapio.read import read_flight
+
+#: Module that registers each stage function (imported on first use).
+STAGE_MODULES = {"segment": "durumi_fdi.jobs.segment", "estimate": "durumi_fdi.jobs.estimate",
+                 "detect": "durumi_fdi.jobs.detect"}
+
+
+def output_path(log: str | Path, out_dir: str | Path) -> Path:
+    """``<out_dir>/<log stem>.mcap``."""
+    p = Path(log)
+    return Path(out_dir) / f"{p.stem if p.is_file() else p.name}.mcap"
+
+
+def run_flight(flight: Flight, ctx: Context, stages: list[str] | None = None,
+               timings: dict[str, float] | None = None) -> Flight:
+    """Apply the stages after ingest to an in-memory flight (the pure core of ``run``)."""
+    for spec in load_graph():
+        if spec.name == "ingest" or (stages is not None and spec.name not in stages):
+            continue
+        if spec.name not in STAGES and spec.name in STAGE_MODULES:
+            importlib.import_module(STAGE_MODULES[spec.name])
+        if spec.name not in STAGES:
+            continue  # a stage not available in this install is skipped, and reported as such
+        t0 = time.perf_counter()
+        ctx.params.setdefault(spec.name, load_params(spec))
+        flight = STAGES[spec.name](flight, ctx)
+        if timings is not None:
+            timings[spec.name] = round(time.perf_counter() - t0, 4)
+    return flight
+
+
+def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None, reference: str | None = None,
+            fmt: str | None = None, force: bool = False, stages: list[str] | None = None) -> dict[str, Any]:
+    """Ingest ``log`` and run the stage graph on it; write ``<out_dir>/<stem>.mcap``; return a summary."""
+    from durumi_fdi.jobs.ingest import ingest, load_aircraft_or_none
+
+    log = Path(log)
+    out = output_path(log, out_dir)
+    started = time.perf_counter()
+    params = {"aircraft": aircraft, "reference": reference, "format": fmt, "stages": stages,
+              "graph": [s.name for s in load_graph()]}
+    summary: dict[str, Any] = {"log": str(log), "output": str(out), "status": "ok", "timings": {}}
+    try:
+        if not force and out.exists() and _up_to_date(out, params, log):
+            return {**summary, "status": "skipped", **_result_fields(read_flight(out, attachments=False))}
+        t0 = time.perf_counter()
+        flight = ingest(log, format=fmt, aircraft=aircraft)
+        summary["timings"]["ingest"] = round(time.perf_counter() - t0, 4)
+        ac_name = aircraft or flight.metadata.get(names.META_AIRCRAFT, {}).get("name")
+        ctx = Context(aircraft=load_aircraft_or_none(ac_name) if ac_name else None, aircraft_name=ac_name,
+                      reference=reference, log_path=log)
+        flight = run_flight(flight, ctx, stages, summary["timings"])
+        t0 = time.perf_counter()
+        write_flight(out, flight, stage="run", params=params, inputs=[log], started=started)
+        summary["timings"]["write"] = round(time.perf_counter() - t0, 4)
+        summary.update(_result_fields(flight))
+    except DurumiError as e:
+        summary.update(status="failed", error=e.message)
+    except Exception as e:  # a bug must not stop a batch: report it with its traceback
+        summary.update(status="failed", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc())
+    summary["wall_s"] = round(time.perf_counter() - started, 4)
+    return summary
+
+
+def _up_to_date(out: Path, params: dict[str, Any], log: Path) -> bool:
+    try:
+        meta = read_flight(out, topics=[], attachments=False).metadata
+    except DurumiError:
+        return False
+    return is_up_to_date(meta, "run", params, [log])
+
+
+def _result_fields(flight: Flight) -> dict[str, Any]:
+    """Completeness and the decision (if the detect stage ran) for the summary line."""
+    out: dict[str, Any] = {"completeness": flight.completeness()}
+    if flight.has(names.FDI_DECISION):
+        dec = flight.channel(names.FDI_DECISION)
+        if len(dec):
+            out["decision"] = {k: _scalar(v[-1]) for k, v in dec.fields.items()}
+    if names.META_TRUTH in flight.metadata:
+        out["truth"] = {k: v for k, v in flight.metadata[names.META_TRUTH].items() if k != "sidecar"}
+    return out
+
+
+def _scalar(v: Any) -> Any:
+    return v.item() if hasattr(v, "item") else v
