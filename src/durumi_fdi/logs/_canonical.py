@@ -1,0 +1,173 @@
+"""Shared plumbing of the flight-log readers: canonical channels, source metadata, quiet libraries.
+
+Every reader builds the canonical channels with :func:`canonical_channel` (every schema field present,
+absent ones NaN and listed in ``missing_fields``), records what it noticed in a :class:`SourceReport`,
+and runs chatty third-party parsers inside :func:`quiet` so nothing reaches stdout.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from durumi_fdi import __version__, names
+from durumi_fdi.flight import Channel
+from durumi_fdi.logs.base import Progress
+from durumi_fdi.mcapio.msgdef import load_msg
+
+#: Completeness levels, least to most damaged (see :data:`durumi_fdi.names.COMPLETENESS`).
+_RANK = {c: i for i, c in enumerate(names.COMPLETENESS)}
+
+
+def schema_fields(topic: str) -> list[str]:
+    """Field names of the message type of ``topic``, in schema order."""
+    return load_msg(names.TOPIC_TYPES[topic]).field_names()
+
+
+@dataclass
+class SourceReport:
+    """What a reader noticed while reading: damage, assumptions, fields it could not fill.
+
+    ``completeness`` only ever gets worse (complete < recovered < truncated < malformed).
+    """
+
+    format: str
+    path: Path
+    reader_version: str
+    completeness: str = "complete"
+    notes: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+    extra: dict[str, str] = field(default_factory=dict)
+
+    def damage(self, level: str, note: str) -> None:
+        """Record damage of the given completeness level with a human note."""
+        if _RANK[level] > _RANK[self.completeness]:
+            self.completeness = level
+        self.notes.append(note)
+
+    def note(self, note: str) -> None:
+        """Record an assumption or a derivation the user should know about."""
+        self.notes.append(note)
+
+    def metadata(self) -> dict[str, str]:
+        """The ``source`` metadata record (string values only, as MCAP metadata requires)."""
+        return {
+            "format": self.format,
+            "path": str(self.path),
+            "completeness": self.completeness,
+            "notes": "; ".join(self.notes),
+            "missing_fields": ",".join(dict.fromkeys(self.missing)),
+            "reader": f"durumi_fdi.logs.{self.format} {self.reader_version}",
+            "package_version": __version__,
+            **self.extra,
+        }
+
+
+#: Largest plausible magnitude of each canonical field (SI). A sample beyond it (or infinite) can only
+#: come from damaged data (a flipped exponent bit, a misread record): it is dropped and reported.
+PLAUSIBLE_ABS: dict[str, float] = {
+    "p": 35.0, "q": 35.0, "r": 35.0,  # 2000 deg/s, the usual gyro range
+    "ax": 400.0, "ay": 400.0, "az": 400.0,  # 40 g
+    "roll": 3.2, "pitch": 3.2, "yaw": 3.2,
+    "airspeed": 200.0, "alpha": 3.2, "beta": 3.2, "qbar": 50_000.0, "density": 2.0,
+    **{a: 1.6 for a in names.ACTUATORS}, "throttle": 1.0,
+    "north": 2e6, "east": 2e6, "down": 1e5, "vn": 400.0, "ve": 400.0, "vd": 400.0,
+}
+
+
+def canonical_channel(topic: str, time_ns: np.ndarray, values: Mapping[str, np.ndarray],
+                      report: SourceReport) -> Channel:
+    """A canonical channel with every field of its schema.
+
+    Fields absent from ``values`` (or all-NaN there) are NaN and listed in ``report.missing``. Samples
+    with an implausible value (:data:`PLAUSIBLE_ABS`, or infinite) are dropped and reported as damage.
+    """
+    t = np.asarray(time_ns, dtype=np.int64)
+    fields: dict[str, np.ndarray] = {}
+    bad = np.zeros(len(t), dtype=bool)
+    for name in schema_fields(topic):
+        v = values.get(name)
+        if v is None:
+            fields[name] = np.full(len(t), np.nan)
+            report.missing.append(name)
+            continue
+        arr = np.asarray(v, dtype=np.float64)
+        with np.errstate(invalid="ignore"):
+            bad |= np.isinf(arr) | (np.abs(arr) > PLAUSIBLE_ABS.get(name, np.inf))
+        fields[name] = arr
+    if bad.any():
+        which = [n for n, a in fields.items() if np.any(np.isinf(a[bad]) | (np.abs(np.nan_to_num(a[bad])) >
+                                                                              PLAUSIBLE_ABS.get(n, np.inf)))]
+        report.damage("malformed", f"{topic}: {int(bad.sum())} sample(s) with implausible {', '.join(which)} "
+                                   "dropped (damaged data)")
+        t = t[~bad]
+        fields = {k: v[~bad] for k, v in fields.items()}
+    for name, arr in fields.items():
+        if len(arr) and np.isnan(arr).all() and name not in report.missing:
+            report.missing.append(name)
+    return Channel(topic, names.TOPIC_TYPES[topic], t, fields)
+
+
+def label_channel(time_ns: list[int] | np.ndarray, condition: list[str], surface: list[str],
+                  stuck_angle: list[float], fault_active: list[int]) -> Channel:
+    """A ``/labels`` channel (piecewise constant: each sample holds until the next)."""
+    return Channel(names.LABELS, names.TOPIC_TYPES[names.LABELS], np.asarray(time_ns, dtype=np.int64), {
+        "condition": np.array(condition, dtype=object),
+        "surface": np.array(surface, dtype=object),
+        "stuck_angle": np.asarray(stuck_angle, dtype=np.float64),
+        "fault_active": np.asarray(fault_active, dtype=np.uint8),
+    })
+
+
+def monotonic_mask(time_ns: np.ndarray) -> np.ndarray:
+    """Samples to keep so that time strictly increases.
+
+    Isolated time spikes (a sample out of order with its neighbours and far from the median of the two
+    on each side, as a damaged timestamp is) are dropped first, so that one absurd time does not take
+    every later sample with it; then repeats and steps backwards are dropped.
+    """
+    t = np.asarray(time_ns, dtype=np.int64)
+    keep = np.ones(len(t), dtype=bool)
+    if len(t) == 0:
+        return keep
+    if len(t) >= 5:
+        dt = np.diff(t)
+        step = float(np.median(np.abs(dt))) if len(dt) else 0.0
+        pad = np.concatenate([t[:2], t, t[-2:]]).astype(np.float64)
+        win = np.lib.stride_tricks.sliding_window_view(pad, 5)
+        neighbours = np.median(win[:, [0, 1, 3, 4]], axis=1)
+        between = (win[:, 1] <= win[:, 2]) & (win[:, 2] <= win[:, 3])  # a gap sample lies between its neighbours
+        keep = between | (np.abs(t - neighbours) <= max(100.0 * step, 1e9))
+    tk = t[keep]
+    if len(tk):
+        running = np.maximum.accumulate(tk)
+        mono = np.ones(len(tk), dtype=bool)
+        mono[1:] = tk[1:] > running[:-1]
+        keep[np.flatnonzero(keep)[~mono]] = False
+    return keep
+
+
+@contextlib.contextmanager
+def quiet() -> Iterator[io.StringIO]:
+    """Capture everything a library prints (stdout and stderr) into a buffer the caller may summarise."""
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+        yield buf
+
+
+def summarise_output(text: str, limit: int = 3) -> str:
+    """The first few distinct lines a library printed, for a note."""
+    lines = list(dict.fromkeys(ln.strip() for ln in text.splitlines() if ln.strip()))
+    more = f" (+{len(lines) - limit} more)" if len(lines) > limit else ""
+    return " | ".join(lines[:limit]) + more
+
+
+def progress_step(progress: Progress | None, done: int, total: int) -> None:
+    """Call ``progress(done, total)`` if a callback was given."""
+    if progress is not None:
+        progress(int(done), int(total))
