@@ -6,8 +6,10 @@ are validated, so a flipped bit is an error rather than a silent wrong number.
 
 from __future__ import annotations
 
+import struct
 from collections import defaultdict
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from mcap.exceptions import McapError as _LibMcapError
@@ -16,11 +18,16 @@ from mcap.reader import make_reader
 from durumi_fdi.errors import InputError, McapError
 from durumi_fdi.flight import Channel, Flight
 from durumi_fdi.mcapio import cdr
+from durumi_fdi.mcapio.filereader import read_mcap
 from durumi_fdi.mcapio.msgdef import parse_msg, short_name
 
 
 def read_flight(path: str | Path, topics: list[str] | None = None, attachments: bool = True) -> Flight:
     """Read channels (all, or ``topics``), metadata and attachments of an MCAP file into a Flight.
+
+    Files with a summary, chunk and message indexes (every file this package writes) are read by
+    :mod:`durumi_fdi.mcapio.filereader` with numpy; anything else by the mcap library. Both validate
+    CRCs (chunks, data section, summary, attachments).
 
     Raises
     ------
@@ -31,15 +38,19 @@ def read_flight(path: str | Path, topics: list[str] | None = None, attachments: 
     if not path.is_file():
         raise InputError("no such file", path=path)
     try:
-        with open(path, "rb") as f:
-            return _read(f, path, topics, attachments)
+        flight = read_mcap(path.read_bytes(), topics, attachments, origin=str(path))
+        if flight is None:
+            with open(path, "rb") as f:
+                flight = _read(f, path, topics, attachments)
+        return flight
     except McapError as e:
         raise McapError(e.problem, path=path, place=e.place) from None
-    except (_LibMcapError, ValueError, EOFError, OSError, KeyError) as e:
+    except (_LibMcapError, ValueError, EOFError, OSError, KeyError, IndexError, struct.error) as e:
         raise McapError(f"not a readable MCAP file: {type(e).__name__}: {e}", path=path) from None
 
 
-def _read(f, path: Path, topics: list[str] | None, with_attachments: bool) -> Flight:
+def _read(f: BinaryIO, path: Path, topics: list[str] | None, with_attachments: bool) -> Flight:
+    """The general path: the mcap library's reader (any valid MCAP, messages decoded per message)."""
     reader = make_reader(f, validate_crcs=True)
     summary = reader.get_summary()
     if summary is None:

@@ -3,6 +3,8 @@
 Chunked (zstd), with full message and chunk indexes, summary and statistics, CRCs on chunks and data,
 ROS 2 profile: every channel has a ``ros2msg`` schema from ``schemas/msg`` and CDR payloads, which
 Foxglove and Rerun's MCAP importer decode into typed fields. The file is written atomically.
+Chunks are built with numpy (:mod:`~durumi_fdi.mcapio.chunks`, no Python work per message of a
+fixed-layout type); the file layout is :mod:`~durumi_fdi.mcapio.filewriter`.
 """
 
 from __future__ import annotations
@@ -13,13 +15,14 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from durumi_fdi import __version__
-from durumi_fdi.errors import SchemaError
+from durumi_fdi.errors import McapError, SchemaError
 from durumi_fdi.flight import Channel, Flight
 from durumi_fdi.mcapio import cdr
 from durumi_fdi.mcapio.atomic import atomic_write
+from durumi_fdi.mcapio.chunks import OutChannel
+from durumi_fdi.mcapio.filewriter import Topic, write_mcap
 from durumi_fdi.mcapio.msgdef import MessageDef, load_msg
 from durumi_fdi.mcapio.provenance import provenance_record
 
@@ -59,33 +62,45 @@ def write_flight(path: str | Path, flight: Flight, *, stage: str, params: Mappin
 
 def write_stream(stream: BinaryIO, channels: Iterable[Channel], metadata: Mapping[str, Mapping[str, str]],
                  attachments: Mapping[str, bytes] = ()) -> None:
-    """Write channels, metadata and attachments as one MCAP stream, messages in log-time order."""
-    writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
-    writer.start(profile=PROFILE, library=LIBRARY)
-    schema_ids: dict[str, int] = {}
-    ids, times, payloads = [], [], []
-    for ch in channels:
+    """Write channels, metadata and attachments as one MCAP stream, messages in log-time order.
+
+    Chunks are about 1 MiB uncompressed, zstd-compressed, each followed by its message indexes.
+    """
+    write_mcap(stream, encode_channels(channels), metadata,
+               {name: (_media_type(name), data) for name, data in dict(attachments).items()},
+               profile=PROFILE, library=LIBRARY)
+
+
+def encode_channels(channels: Iterable[Channel]) -> list[Topic]:
+    """Check channels against their schemas and prepare them for :func:`filewriter.write_mcap` (ids 1, 2, ...).
+
+    Fixed-layout types keep their columns (packed per chunk); variable-size ones are CDR-encoded here.
+    A channel whose times go backwards is reordered (stable), as a reader would see it.
+
+    Raises
+    ------
+    SchemaError
+        A channel has fields its schema does not declare.
+    McapError
+        A channel lacks declared fields, or has negative times (MCAP times are unsigned).
+    """
+    topics = []
+    for cid, ch in enumerate(channels, 1):
         msg = _definition(ch)
-        if msg.name not in schema_ids:
-            schema_ids[msg.name] = writer.register_schema(msg.ros_name, "ros2msg", msg.text.encode())
-        cid = writer.register_channel(ch.topic, "cdr", schema_ids[msg.name])
-        ids.append(np.full(len(ch), cid, dtype=np.int64))
-        times.append(ch.time_ns)
-        payloads.extend(cdr.encode(msg, ch.fields, len(ch)))
-    if ids:
-        cids = np.concatenate(ids)
-        t = np.concatenate(times)
-        order = np.argsort(t, kind="stable")
-        add = writer.add_message
-        for i, cid, ts in zip(order.tolist(), cids[order].tolist(), t[order].tolist(), strict=True):
-            add(channel_id=cid, log_time=ts, data=payloads[i], publish_time=ts)
-    now = time.time_ns()
-    for aname, data in dict(attachments).items():
-        writer.add_attachment(create_time=now, log_time=now, name=aname,
-                              media_type=_media_type(aname), data=data)
-    for mname, values in metadata.items():
-        writer.add_metadata(mname, {k: str(v) for k, v in values.items()})
-    writer.finish()
+        missing = [f.name for f in msg.fields if f.name not in ch.fields]
+        if missing:
+            raise McapError(f"{ch.topic}: {msg.name}: missing fields {missing}")
+        t = np.asarray(ch.time_ns, dtype=np.int64)
+        fields = {f.name: np.asarray(ch.fields[f.name]) for f in msg.fields}
+        if len(t) and t.min() < 0:
+            raise McapError(f"{ch.topic}: negative time stamp {int(t.min())} ns (MCAP log times are unsigned)")
+        if len(t) > 1 and np.any(np.diff(t) < 0):
+            order = np.argsort(t, kind="stable")
+            t = t[order]
+            fields = {k: v[order] for k, v in fields.items()}
+        payloads = None if msg.fixed else cdr.encode(msg, fields, len(t))
+        topics.append(Topic(ch.topic, OutChannel(cid, msg, t, fields, payloads)))
+    return topics
 
 
 def _definition(ch: Channel) -> MessageDef:
