@@ -1,0 +1,78 @@
+"""``durumi-fdi simulate``: simulated flight tests (CSV raw logs + truth sidecars) from a campaign."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from durumi_fdi.cli.app import emit, handle_errors, json_option, main
+
+
+def _human(m: dict) -> str:
+    n = len(m["flights"])
+    secs = sum(f["duration_s"] for f in m["flights"])
+    rows = [f"wrote {n} flight(s), {secs:.0f} s of flight, to {m['out_dir']} in {m['wall_seconds']:.1f} s "
+            f"(campaign {m['campaign']}, aircraft {m['aircraft']}, seed {m['seed']})"]
+    rows += [f"  {f['csv']:<28} {f['condition']:<8} seed {f['seed']}" for f in m["flights"][:20]]
+    if n > 20:
+        rows.append(f"  ... and {n - 20} more (see campaign.json)")
+    return "\n".join(rows)
+
+
+@main.command()
+@click.option("--campaign", default="table1", show_default=True,
+              help="Campaign name under pipeline/campaigns or a TOML path.")
+@click.option("--conditions", default=None, help="Comma-separated condition keys (default: all).")
+@click.option("--condition", default=None, help="Fly a single condition (shorthand for --conditions KEY).")
+@click.option("-n", "--flights-per-condition", type=click.IntRange(min=1), default=None,
+              help="Flights per condition (default: the campaign's).")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Campaign seed (default: the campaign's).")
+@click.option("-o", "--out", type=click.Path(path_type=Path), required=True, help="Output folder.")
+@click.option("--aircraft", default=None, help="Aircraft name or TOML path (default: the campaign's).")
+@click.option("--duration", type=click.FloatRange(min=1.0), default=None,
+              help="Cut every flight to this many seconds (windows that would not finish are dropped).")
+@click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes.")
+@json_option
+@handle_errors
+def simulate(campaign: str, conditions: str | None, condition: str | None, flights_per_condition: int | None,
+             seed: int | None, out: Path, aircraft: str | None, duration: float | None, jobs: int,
+             as_json: bool) -> None:
+    """Simulate a flight-test campaign and write <out>/<flight_id>.csv + .truth.json per flight.
+
+    The default campaign `table1` holds the paper's Table 1 conditions with Table 3 labels (normal,
+    ep10..en10, e0rl10..ep5rr5), left-aileron and loss-of-effectiveness extensions and in-flight onsets.
+    Same seed, same flights, bit for bit. A manifest campaign.json lists what was written.
+    """
+    import sys
+
+    from tqdm import tqdm
+
+    from durumi_fdi.errors import ConfigError
+    from durumi_fdi.model.aircraft import load_aircraft
+    from durumi_fdi.model.campaign import load_campaign, write_campaign
+
+    if condition and conditions:
+        raise ConfigError("give --condition or --conditions, not both", place="command line")
+    names = [condition] if condition else ([c.strip() for c in conditions.split(",") if c.strip()]
+                                           if conditions else None)
+    camp = load_campaign(campaign)
+    ac = load_aircraft(aircraft or camp.aircraft)
+    if condition and flights_per_condition is None:
+        flights_per_condition = 1
+    bar = tqdm(total=0, unit="flight", desc="simulate", file=sys.stderr,
+               disable=None, leave=False)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    try:
+        manifest = write_campaign(camp, out, flights_per_condition, seed, names, ac, jobs, duration, progress)
+    finally:
+        bar.close()
+    if as_json:
+        emit(manifest, True)
+    else:
+        click.echo(_human(manifest), err=True)

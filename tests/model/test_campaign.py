@@ -1,0 +1,92 @@
+"""Campaigns: Table 1 / Table 3 labels, expansion counts and seeds, bad files, written flights."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from durumi_fdi.errors import ConfigError
+from durumi_fdi.model.campaign import expand, flight_seed, load_campaign, write_campaign
+
+TABLE3 = ["normal", "ep10", "ep5", "ep0", "en5", "en10", "e0rl10", "e0rl5", "e0rr5", "e0rr10", "en5rl5",
+          "en5rr5", "ep5rl10", "ep5rl5", "ep5rr5"]
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def table1():
+    return load_campaign("table1")
+
+
+def test_table1_holds_every_table3_label_with_its_faults(table1):
+    assert set(TABLE3) <= set(table1.conditions)
+    assert {"alp5", "alp0", "aln5", "el20", "el30"} <= set(table1.conditions)
+    c = table1.conditions
+    assert c["normal"].faults == ()
+    assert [(f.actuator, f.angle_rad) for f in c["en10"].faults] == [("elevator_right", -10 * DEG)]
+    # rudder left (rl) = trailing edge left = positive in the project convention; rr negative
+    assert [(f.actuator, round(f.angle_rad / DEG, 9)) for f in c["ep5rl10"].faults] == [
+        ("elevator_right", 5.0), ("rudder_left", 10.0)]
+    assert [round(f.angle_rad / DEG, 9) for f in c["en5rr5"].faults] == [-5.0, -5.0]
+    assert all(f.kind == "loss" and f.loss_fraction == 0.3 for f in c["el30"].faults)
+    inflight = [k for k in c if k.endswith("_inflight")]
+    assert inflight and all(c[k].label == k.removesuffix("_inflight") for k in inflight)
+    assert all(f.onset_s == 90.0 for k in inflight for f in c[k].faults)
+
+
+def test_expand_counts_labels_and_derives_seeds_from_condition_and_index_only(table1):
+    flights = expand(table1, 3, seed=11)
+    assert len(flights) == 3 * len(table1.conditions)
+    ids = [fid for fid, _, _ in flights]
+    assert len(set(ids)) == len(ids) and ids[:3] == ["normal_000", "normal_001", "normal_002"]
+    seeds = {fid: s for fid, _, s in flights}
+    assert len(set(seeds.values())) == len(seeds)
+    sub = dict((fid, s) for fid, _, s in expand(table1, 2, seed=11, conditions=["ep5", "normal"]))
+    assert sub == {k: seeds[k] for k in ("ep5_000", "ep5_001", "normal_000", "normal_001")}
+    assert seeds["ep5_000"] == flight_seed(11, "ep5", 0) != flight_seed(12, "ep5", 0)
+    plans = {fid: p for fid, p, _ in flights}
+    assert plans["ep5_inflight_000"].condition == "ep5" and plans["ep5_inflight_000"].duration == 190.0
+    assert plans["ep5_000"].duration == 100.0 and len(plans["ep5_000"].excitations) == 2
+    assert expand(table1)[0][2] == flight_seed(table1.seed, "normal", 0)
+    with pytest.raises(ConfigError, match="unknown condition.*bogus"):
+        expand(table1, 1, conditions=["bogus"])
+
+
+@pytest.mark.parametrize(("text", "key"), [
+    ('[conditions.a]\nfaults = [{ actuator = "flap", stuck_deg = 1.0 }]', "conditions.a.faults[0].actuator"),
+    ('[conditions.a]\nfaults = [{ actuator = "rudder_left", stuck_deg = 1.0, loss = 0.2 }]', "conditions.a.faults[0]"),
+    ('[conditions.a]\nschedule = "nope"', "conditions.a.schedule"),
+    ('[conditions.a]\nspeed = 3', "conditions.a.speed"),
+    ('[schedules.s]\nduration_s = 10.0\nwindows = [{ surfaces = ["elevator"], start_s = 5.0, duration_s = 20.0 }]\n'
+     '[conditions.a]', "schedules.s.windows[0]"),
+    ("seed = -1\n[conditions.a]", "seed"),
+])
+def test_bad_campaign_files_fail_naming_the_key(tmp_path, text, key):
+    p = tmp_path / "c.toml"
+    p.write_text(text + "\n")
+    with pytest.raises(ConfigError) as e:
+        load_campaign(p)
+    assert "c.toml" in e.value.message and f"key '{key}'" in e.value.message
+
+
+def test_write_campaign_writes_logs_sidecars_and_a_manifest_the_reader_accepts(table1, tmp_path):
+    from durumi_fdi.logs import read_log
+
+    m = write_campaign(table1, tmp_path, 1, seed=5, conditions=["ep5rl5"], duration=20.0)
+    assert [f["flight_id"] for f in m["flights"]] == ["ep5rl5_000"]
+    assert json.loads((tmp_path / "campaign.json").read_text()) == m
+    truth = json.loads((tmp_path / "ep5rl5_000.truth.json").read_text())
+    assert truth["condition"] == "ep5rl5" and truth["campaign"] == "table1" and truth["seed"] == m["flights"][0]["seed"]
+    assert sorted(f["actuator"] for f in truth["faults"]) == ["elevator_right", "rudder_left"]
+    assert truth["effective_derivatives"]["Cn_dr"] == pytest.approx(truth["true_derivatives"]["Cn_dr"] / 2)
+    fl = read_log(tmp_path / "ep5rl5_000.csv")
+    assert fl.completeness() == "complete" and fl.metadata["truth"]["condition"] == "ep5rl5"
+    assert len(fl.channel("/imu")) == 1000 and fl.channel("/position").rate_hz() == pytest.approx(10.0)
+    assert np.all(fl.channel("/truth")["fault_active"] == 1)
+    again = write_campaign(table1, tmp_path / "again", 1, seed=5, conditions=["ep5rl5"], duration=20.0)
+    assert (tmp_path / "again" / "ep5rl5_000.csv").read_bytes() == (tmp_path / "ep5rl5_000.csv").read_bytes()
+    assert again["flights"][0]["seed"] == m["flights"][0]["seed"]
+    assert not list(tmp_path.glob(".*.tmp"))
