@@ -87,4 +87,12 @@ COEFFICIENTS: dict[str, str] = {
     "Cn_beta": "cn_beta",
     "Cn_r": "cn_r",
     "Cn_dr": "cn_dr",
+    "CL_q": "cl_q",
+    "CY_p": "cy_p",
+    "CY_r": "cy_r",
+    "CY_da": "cy_da",
+    "CY_dr": "cy_dr",
+    "Cl_dr": "croll_dr",
+    "Cn_p": "cn_p",
+    "Cn_da": "cn_da",
 }

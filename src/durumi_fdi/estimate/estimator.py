@@ -1,0 +1,381 @@
+"""Estimate stability and control derivatives over one window (batch form).
+
+Pipeline for one window: signals on a uniform grid (:mod:`.signals`) -> reference (trim) values from the
+first ``trim_lead_s`` seconds -> per-sample series (:func:`.models.series`) -> finite Fourier transforms at
+the frequency grid (:class:`.fourier.RecursiveFourier`) -> for each model (longitudinal / lateral): the
+identifiability checks (:mod:`.identifiability`), the real-part least squares with a bias regressor and the
+coloured-residual covariance (:mod:`.lsq`) -> a :class:`~durumi_fdi.estimate.types.WindowEstimate`.
+
+Trim and bias: the deviations are taken from the mean of the first second (a robust trim, not the first
+sample), and every equation carries a bias regressor, the transform of a constant, ``int_0^T e^{-jwt} dt``.
+Because the equations are linear, any constant error in any trim value is absorbed by that regressor
+exactly, so the low frequencies of the grid are not biased by it. Frequencies below ``min_cycles / T`` are
+not used: a window of length ``T`` resolves ``1/T`` and below ``2/T`` the bias and trend regressors and the
+few cycles available leave too little independent information (the used band is reported as ``f_min_used``).
+
+:mod:`.streaming` runs the same steps on a growing window; its last solve equals this batch result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from durumi_fdi.estimate import identifiability as ident
+from durumi_fdi.estimate import lsq
+from durumi_fdi.estimate.actuator import LagFilter
+from durumi_fdi.estimate.fourier import RecursiveFourier
+from durumi_fdi.estimate.models import (
+    INPUT_SURFACE,
+    MODEL_INPUTS,
+    MODELS,
+    REGRESSORS,
+    SERIES,
+    SERIES_INDEX,
+    Geometry,
+    Reference,
+    coefficient_name,
+    dependent,
+    dimensional,
+    regressor_series,
+    series,
+)
+from durumi_fdi.estimate.params import EstimateParams
+from durumi_fdi.estimate.signals import REQUIRED, WindowSignals
+from durumi_fdi.estimate.types import (
+    INSUFFICIENT_DATA,
+    INSUFFICIENT_EXCITATION,
+    OK,
+    TRIM,
+    Window,
+    WindowEstimate,
+)
+
+_SIGNAL_FIELDS = ("airspeed", "alpha", "beta", "qbar", "p", "q", "r", "ax", "ay", "az", "de", "da", "dr",
+                  "throttle")
+_SHORT = {"longitudinal": "long", "lateral": "lat"}
+#: Series carrying sensor noise (measured states); commanded inputs are exact.
+NOISY_SERIES = ("alpha", "qhat", "beta", "phat", "rhat", "r_alpha", "r_qhat", "r_beta", "r_phat", "r_rhat",
+                "p", "q", "r")
+
+
+def models_for(window: Window, params: EstimateParams) -> tuple[str, ...]:
+    """Models to fit for a window: longitudinal for elevator excitation, lateral for aileron/rudder, the
+    configured ``trim_models`` for a trim window."""
+    parts = set(window.surface.split("+")) if window.surface else set()
+    chosen = []
+    if "elevator" in parts:
+        chosen.append("longitudinal")
+    if parts & {"aileron", "rudder"}:
+        chosen.append("lateral")
+    if not chosen:
+        chosen = list(params.trim_models)
+    return tuple(chosen)
+
+
+class WindowTransform:
+    """Finite Fourier transforms of the model series over a (growing) window.
+
+    Parameters
+    ----------
+    freqs_hz
+        Analysis grid [Hz].
+    dt
+        Sample interval [s].
+    ref
+        Reference values the deviations are taken from.
+    geo
+        Aircraft geometry.
+    """
+
+    def __init__(self, freqs_hz: np.ndarray, dt: float, ref: Reference, geo: Geometry,
+                 params: EstimateParams | None = None):
+        params = params or EstimateParams()
+        self.freqs_hz = np.asarray(freqs_hz, dtype=np.float64)
+        self.ref = ref
+        self.geo = geo
+        self.rf = RecursiveFourier(self.freqs_hz, dt, len(SERIES))
+        self.unavailable: set[str] = set()
+        taus = geo.actuator_tau_s if params.actuator_lag else (0.0, 0.0, 0.0)
+        hold = min(params.hold_step_s, 0.999 * dt)
+        self._noisy = np.array([SERIES_INDEX[k] for k in NOISY_SERIES])
+        self._d2_sum = np.zeros(len(NOISY_SERIES))
+        self._d2_n = 0
+        self._tail = np.zeros((0, len(NOISY_SERIES)))
+        start = {"de": ref.de, "da": ref.da, "dr": ref.dr}
+        self._lag = {u: LagFilter(tau, dt, hold, start[u]) for u, tau in zip(("de", "da", "dr"), taus, strict=True)}
+
+    def update(self, data: dict[str, np.ndarray]) -> None:
+        """Add a block of samples (field -> array, same length; missing fields may be absent)."""
+        n = len(data["q"])
+        full = {k: data[k] if k in data else np.full(n, np.nan) for k in _SIGNAL_FIELDS}
+        for u, lag in self._lag.items():
+            if u in data:
+                full[u] = lag(data[u])
+        s = series(full, self.ref, self.geo)
+        bad = ~np.all(np.isfinite(s), axis=0)
+        if np.any(bad):
+            self.unavailable.update(SERIES[i] for i in np.flatnonzero(bad))
+            s[:, bad] = 0.0
+        self.rf.update(s)
+        # white-noise level of the measured-state series from second differences (streaming sums)
+        z = np.vstack([self._tail, s[:, self._noisy]])
+        if len(z) >= 3:
+            d2 = z[2:] - 2 * z[1:-1] + z[:-2]
+            self._d2_sum += np.sum(d2 * d2, axis=0)
+            self._d2_n += len(d2)
+        self._tail = z[-2:]
+
+    def noise_variance(self) -> dict[str, float]:
+        """Per-sample variance of white measurement noise in each measured-state series, from the mean
+        square second difference (``E[(x_{i+1} - 2 x_i + x_{i-1})^2] = 6 s^2`` for white noise; the
+        aircraft's own motion adds ~1e-3 of that at 50 Hz)."""
+        if self._d2_n == 0:
+            return dict.fromkeys(NOISY_SERIES, 0.0)
+        v = self._d2_sum / (6.0 * self._d2_n)
+        return {k: float(x) for k, x in zip(NOISY_SERIES, v, strict=True)}
+
+    @property
+    def duration_s(self) -> float:
+        return self.rf.duration_s
+
+
+@dataclass
+class EquationFit:
+    """Least-squares fit of one equation."""
+
+    equation: str
+    coefficients: tuple[str, ...]  # display names, same order as the first entries of result.theta
+    result: lsq.LsqResult
+
+
+@dataclass
+class ModelFit:
+    """Fit (or refusal) of one model over one window."""
+
+    model: str
+    status: str
+    reason: str = ""
+    equations: list[EquationFit] = field(default_factory=list)
+    figures: dict[str, float] = field(default_factory=dict)
+
+    def values(self) -> tuple[dict[str, float], dict[str, float]]:
+        vals: dict[str, float] = {}
+        ses: dict[str, float] = {}
+        for eq in self.equations:
+            se = eq.result.stderr
+            for i, c in enumerate(eq.coefficients):
+                vals[c] = float(eq.result.theta[i])
+                ses[c] = float(se[i])
+        return vals, ses
+
+
+def fit_models(tr: WindowTransform, params: EstimateParams, models: tuple[str, ...]) -> list[ModelFit]:
+    """Solve every model from the transforms accumulated so far."""
+    out = []
+    T = tr.duration_s
+    dt = tr.rf.dt
+    f = tr.freqs_hz
+    f_top = min(params.f_max_hz, 0.4 / dt)
+    used = (f >= params.min_cycles / T - 1e-12) & (f <= f_top + 1e-12) if T > 0 else np.zeros(len(f), bool)
+    n_used = int(np.sum(used))
+    figures_common = {"duration_s": T, "n_freq": float(n_used),
+                      "f_min_used": float(f[used].min()) if n_used else float("nan")}
+    if n_used < params.min_freqs:
+        why = (f"window of {T:.1f} s supports {n_used} grid frequencies in "
+               f"{params.min_cycles / max(T, 1e-9):.2f}-{f_top:.2f} Hz; need {params.min_freqs}")
+        return [ModelFit(m, INSUFFICIENT_DATA, why, figures=dict(figures_common)) for m in models]
+    fu = f[used]
+    X = tr.rf.transform(params.rule)[used]
+    dX = tr.rf.derivative(params.rule)[used] if params.boundary_term else 1j * 2 * np.pi * fu[:, None] * X
+    nuisance = [X[:, SERIES_INDEX["one"]]] if params.bias_regressor else []
+    if params.trend_regressor:
+        nuisance.append(_trend_transform(fu, tr.rf.n_samples, dt, params.rule))
+    nuis = np.column_stack(nuisance) if nuisance else np.zeros((n_used, 0), complex)
+    noise = tr.noise_variance() if params.noise_compensation else {}
+    n_s = tr.rf.n_samples
+    k0 = dt * dt * (n_s - 1.5 if params.rule == "trapezoid" and n_s >= 2 else n_s)  # sum of squared weights
+    leak = None
+    if params.covariance == "coloured":
+        leak = lsq.leakage_model(fu, tr.rf.n_samples, dt, params.smooth_bins or None, params.rule)
+    for model in models:
+        out.append(_fit_model(model, tr, params, fu, X, dX, nuis, leak, T, dict(figures_common),
+                              {k: v * k0 * n_used for k, v in noise.items()}))
+    return out
+
+
+def _fit_model(model: str, tr: WindowTransform, params: EstimateParams, fu: np.ndarray, X: np.ndarray,
+               dX: np.ndarray, nuis: np.ndarray, leak: lsq.LeakageModel | None, T: float,
+               figures: dict[str, float], noise_power: dict[str, float]) -> ModelFit:
+    short = _SHORT[model]
+    included = []
+    weak = []
+    for u in MODEL_INPUTS[model]:
+        s = REGRESSORS[u][0]
+        if s in tr.unavailable:
+            continue
+        rms = ident.band_rms(X[:, SERIES_INDEX[s]], nuis, fu, T)
+        figures[f"rms_{u}"] = rms
+        if rms >= params.min_input_rms_rad:
+            included.append(u)
+        else:
+            weak.append(f"{INPUT_SURFACE[u]} in-band RMS {np.degrees(rms):.2f} deg < "
+                        f"{np.degrees(params.min_input_rms_rad):.2f} deg")
+    if not included:
+        why = "; ".join(weak) if weak else "no control input recorded"
+        return ModelFit(model, INSUFFICIENT_EXCITATION if weak else INSUFFICIENT_DATA,
+                        f"no excitation: {why}", figures=figures)
+    fits = []
+    notes = list(weak)
+    for eq in MODELS[model]:
+        regs = [r for r in params.regressors[eq] if not (REGRESSORS[r][2] and r not in included)]
+        lacking = sorted(({regressor_series(eq, r) for r in regs} | _dependent_series(eq)) & tr.unavailable)
+        if lacking and params.drop_unmeasured:
+            unmeasured = [r for r in regs if regressor_series(eq, r) in tr.unavailable]
+            if _dependent_series(eq) & tr.unavailable or set(unmeasured) & _ESSENTIAL.get(eq, set()):
+                notes.append(f"{eq} equation skipped ({', '.join(lacking)} not measured)")
+                continue
+            regs = [r for r in regs if r not in unmeasured]
+            notes.append(f"{eq} equation without {', '.join(unmeasured)} (not measured; its effect is absorbed "
+                         f"by the other coefficients)")
+        elif lacking:
+            return ModelFit(model, INSUFFICIENT_DATA, f"{eq} equation needs {', '.join(lacking)} (not measured)",
+                            figures=figures)
+        ser = [regressor_series(eq, r) for r in regs]
+        A = np.column_stack([X[:, SERIES_INDEX[s]] for s in ser] + [nuis])
+        Y = dependent(eq, X, dX, tr.ref, tr.geo)
+        npow = np.array([noise_power.get(x, 0.0) for x in ser] + [0.0] * nuis.shape[1]) if noise_power else None
+        bnd = None
+        if params.boundary_term and leak is not None and eq in _BOUNDARY:
+            z = np.exp(-2j * np.pi * fu * T)
+            var = sum((c * gain(tr.geo, tr.ref)) ** 2 * tr.noise_variance().get(st, 0.0)
+                      for st, c, gain in _BOUNDARY[eq])
+            bnd = (z, var)
+        res = lsq.solve(A, Y, leak, fu, npow, bnd)
+        coefs = tuple(coefficient_name(eq, r) for r in regs)
+        fits.append(EquationFit(eq, coefs, res))
+        figures[f"r2_{eq}"] = res.r2
+        figures[f"dof_{eq}"] = float(res.dof)
+        k = len(regs)
+        se_c, se_p = res.stderr[:k], res.stderr_plain[:k]
+        figures[f"se_ratio_{eq}"] = float(np.median(se_c / np.where(se_p > 0, se_p, np.nan)))
+    if not fits:
+        return ModelFit(model, INSUFFICIENT_DATA, "; ".join(notes), figures=figures)
+    check = ident.check(fits, included, params, model)
+    figures[f"cond_{short}"] = check.cond
+    figures[f"corr_max_{short}"] = check.corr_max
+    status = OK if check.ok else INSUFFICIENT_EXCITATION
+    reason = "; ".join(notes + ([check.reason] if check.reason else []))
+    return ModelFit(model, status, reason, fits, figures)
+
+
+def _pitch_gain(g: Geometry, r: Reference) -> float:
+    return 1.0 / (r.qbar * g.s * g.cbar)
+
+
+def _lat_gain(g: Geometry, r: Reference) -> float:
+    return 1.0 / (r.qbar * g.s * g.b)
+
+
+#: Rate derivatives in each moment equation's dependent variable: (state, inertia factor, 1/(qbar0 S l)).
+_BOUNDARY = {
+    "pitch": (("q", 1.0, lambda g, r: g.iyy * _pitch_gain(g, r)),),
+    "roll": (("p", 1.0, lambda g, r: g.ixx * _lat_gain(g, r)), ("r", 1.0, lambda g, r: -g.ixz * _lat_gain(g, r))),
+    "yaw": (("r", 1.0, lambda g, r: g.izz * _lat_gain(g, r)), ("p", 1.0, lambda g, r: -g.ixz * _lat_gain(g, r))),
+}
+
+
+#: Regressors without which an equation means nothing (skipped rather than fitted without them).
+_ESSENTIAL = {"lift": {"alpha"}, "pitch": {"alpha"}, "side": {"beta"}}
+
+
+def _dependent_series(eq: str) -> set[str]:
+    return {"lift": {"cl"}, "side": {"cy"}, "pitch": {"q", "m_couple"}, "roll": {"p", "r", "l_couple"},
+            "yaw": {"p", "r", "n_couple"}}[eq]
+
+
+def _trend_transform(f: np.ndarray, n: int, dt: float, rule: str) -> np.ndarray:
+    rf = RecursiveFourier(f, dt, 1)
+    rf.update((np.arange(n) * dt - 0.5 * (n - 1) * dt)[:, None])
+    return rf.transform(rule)[:, 0]
+
+
+def reference(sig: WindowSignals, params: EstimateParams) -> Reference:
+    """Reference values: means over the first ``trim_lead_s`` seconds of the window."""
+    n_lead = max(1, int(round(params.trim_lead_s / sig.dt)) + 1) if sig.dt > 0 else 1
+    return Reference.from_lead(sig.data, n_lead)
+
+
+def trim_values(sig: WindowSignals, window: Window, params: EstimateParams) -> dict[str, float]:
+    """Trim of the window: the median over a trim window, the mean of the lead second for an excitation
+    window (where the rest is the manoeuvre). Commanded surfaces [rad], alpha [rad], airspeed [m/s]."""
+    n = len(sig)
+    if window.kind == TRIM:
+        lo, hi, agg = 0, n, np.median
+    else:
+        lo, hi, agg = 0, max(1, min(n, int(round(params.trim_lead_s / sig.dt)) + 1)), np.mean
+    keys = {"elevator": "de", "aileron": "da", "rudder": "dr"}
+    out = {}
+    for name in ("elevator", "aileron", "rudder", "elevator_left", "elevator_right", "aileron_left",
+                 "aileron_right", "rudder_left", "rudder_right", "throttle", "alpha", "beta", "airspeed",
+                 "qbar", "pitch", "roll"):
+        v = sig.data.get(keys.get(name, name))
+        if v is not None and hi > lo:
+            out[name] = float(agg(v[lo:hi]))
+    return out
+
+
+def estimate_window(sig: WindowSignals, window: Window, geo: Geometry, params: EstimateParams,
+                    models: tuple[str, ...] | None = None) -> WindowEstimate:
+    """Estimate the derivatives of one window from its resampled signals."""
+    models = models or models_for(window, params)
+    early = precheck(sig, window, params)
+    if early is not None:
+        return early
+    ref = reference(sig, params)
+    tr = WindowTransform(params.freqs_hz(), sig.dt, ref, geo, params)
+    tr.update(sig.data)
+    fits = fit_models(tr, params, models)
+    return assemble(window, fits, ref, geo, trim_values(sig, window, params))
+
+
+def precheck(sig: WindowSignals, window: Window, params: EstimateParams) -> WindowEstimate | None:
+    """The :data:`INSUFFICIENT_DATA` answer when a window cannot be estimated at all, else ``None``."""
+    lacking = [f for f in REQUIRED if f not in sig.data]
+    if len(sig) < 2 or lacking:
+        why = "no IMU samples in the window" if len(sig) < 2 else f"not measured: {', '.join(lacking)}"
+        return WindowEstimate(window, INSUFFICIENT_DATA, reason=why)
+    if sig.duration_s < params.min_duration_s:
+        return WindowEstimate(window, INSUFFICIENT_DATA,
+                              reason=f"window of {sig.duration_s:.1f} s is shorter than {params.min_duration_s:.1f} s")
+    return None
+
+
+def assemble(window: Window, fits: list[ModelFit], ref: Reference, geo: Geometry,
+             trim: dict[str, float]) -> WindowEstimate:
+    """Combine the model fits of a window into one :class:`WindowEstimate`."""
+    values: dict[str, float] = {}
+    stderr: dict[str, float] = {}
+    fit: dict[str, float] = {}
+    reasons = []
+    for mf in fits:
+        fit.update(mf.figures)
+        if mf.status == OK:
+            v, s = mf.values()
+            values.update(v)
+            stderr.update(s)
+            if mf.reason:
+                reasons.append(f"{mf.model}: {mf.reason}")
+        else:
+            reasons.append(f"{mf.model}: {mf.reason}")
+    if any(mf.status == OK for mf in fits):
+        status = OK
+    elif any(mf.status == INSUFFICIENT_EXCITATION for mf in fits):
+        status = INSUFFICIENT_EXCITATION
+    else:
+        status = INSUFFICIENT_DATA
+    trim = dict(trim)
+    trim.setdefault("qbar", ref.qbar)
+    return WindowEstimate(window, status, values, stderr, fit, trim, dimensional(values, ref, geo),
+                          "; ".join(reasons))

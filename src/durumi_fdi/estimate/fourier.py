@@ -1,0 +1,245 @@
+"""Finite Fourier transform of sampled signals on a chosen frequency grid (paper Sec. 2.1).
+
+The paper's recursion is ``X_i(w) = X_{i-1}(w) + x_i exp(-j w t_i)``; multiplied by the sample interval
+``dt`` it approximates the finite Fourier integral ``X(w) = int_0^T x(t) exp(-j w t) dt``. Two refinements
+are applied here and used everywhere in the estimator:
+
+* **Trapezoid end-point correction**: ``X = dt [sum_i x_i e_i - (x_0 e_0 + x_{N-1} e_{N-1}) / 2]``. The plain
+  (rectangle) sum is off by ``dt/2`` times the end values, which matters because the derivative identity
+  below is exact only for the integral.
+* **Derivative identity**: the transform of a measured state's derivative is
+  ``int_0^T xdot e^{-jwt} dt = j w X(w) + x(T) e^{-jwT} - x(0)`` (integration by parts), so ``qdot`` never has
+  to be differentiated numerically; the boundary term keeps the identity exact on a finite window that does
+  not start and end at trim.
+
+Time is measured from the first sample of the window (a common phase at each frequency, which cancels in
+the real-part least squares). Evaluation is vectorised: samples are taken in chunks of ``B``; within a chunk
+the kernel ``exp(-j w b dt)`` is a fixed ``B x F`` matrix (one real matrix product for cos and one for sin),
+and each chunk is rotated by ``exp(-j w i0 dt)`` computed directly from its absolute index, so there is no
+phase drift over long windows. :class:`RecursiveFourier` is the streaming form (update per block of samples
+as they arrive); :func:`finite_fourier` is the batch form and uses the same arithmetic, so a streamed
+transform equals the batch one to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The paper's grid: 50 frequencies evenly spaced over 0.02-1.0 Hz.
+PAPER_FREQS_HZ = np.round(np.arange(1, 51) * 0.02, 12)
+
+_CHUNK = 256
+
+
+def frequency_grid(f_min_hz: float = 0.02, f_max_hz: float = 1.0, n: int = 50) -> np.ndarray:
+    """Evenly spaced analysis frequencies [Hz], ``n`` of them from ``f_min_hz`` to ``f_max_hz`` inclusive."""
+    if not (0 < f_min_hz <= f_max_hz) or n < 1:
+        raise ValueError(f"bad frequency grid {f_min_hz}..{f_max_hz} Hz with {n} points")
+    return np.linspace(f_min_hz, f_max_hz, n)
+
+
+class RecursiveFourier:
+    """Streaming finite Fourier transform of ``n_signals`` uniformly sampled signals.
+
+    Parameters
+    ----------
+    freqs_hz
+        Analysis frequencies [Hz], any order.
+    dt
+        Sample interval [s].
+    n_signals
+        Number of signals (columns of every block passed to :meth:`update`).
+
+    Examples
+    --------
+    >>> rf = RecursiveFourier([0.1, 0.5], dt=0.02, n_signals=1)
+    >>> rf.update(np.ones((100, 1)))
+    >>> rf.transform().shape
+    (2, 1)
+    """
+
+    def __init__(self, freqs_hz: np.ndarray | list[float], dt: float, n_signals: int):
+        self.freqs_hz = np.asarray(freqs_hz, dtype=np.float64)
+        if self.freqs_hz.ndim != 1 or dt <= 0 or n_signals < 1:
+            raise ValueError("freqs_hz must be 1-D, dt > 0, n_signals >= 1")
+        self.dt = float(dt)
+        self.n_signals = int(n_signals)
+        self._omega = 2.0 * np.pi * self.freqs_hz
+        phase = np.outer(np.arange(_CHUNK) * self.dt, self._omega)  # (B, F)
+        self._kc = np.cos(phase)
+        self._ks = np.sin(phase)
+        self._sum = np.zeros((len(self.freqs_hz), self.n_signals), dtype=np.complex128)
+        self._rot = np.exp(-1j * self._omega * self.dt)
+        self._phasor = np.ones(len(self.freqs_hz), dtype=np.complex128)
+        self._n = 0
+        self._first = np.zeros(self.n_signals)
+        self._last = np.zeros(self.n_signals)
+
+    @property
+    def n_samples(self) -> int:
+        """Samples accumulated so far."""
+        return self._n
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first to the last accumulated sample [s]."""
+        return max(self._n - 1, 0) * self.dt
+
+    @property
+    def first(self) -> np.ndarray:
+        """First sample of every signal."""
+        return self._first.copy()
+
+    @property
+    def last(self) -> np.ndarray:
+        """Latest sample of every signal."""
+        return self._last.copy()
+
+    def update(self, x: np.ndarray) -> None:
+        """Accumulate a block of samples, shape ``(n, n_signals)`` (or ``(n,)`` for one signal)."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim == 1 and self.n_signals == 1:
+            x = x[:, None]
+        if x.ndim != 2 or x.shape[1] != self.n_signals:
+            raise ValueError(f"block must have shape (n, {self.n_signals}), got {x.shape}")
+        n = x.shape[0]
+        if n == 0:
+            return
+        if not np.isfinite(x).all():
+            raise ValueError("block contains NaN or infinite samples")
+        if self._n == 0:
+            self._first = x[0].copy()
+        self._last = x[-1].copy()
+        if n == 1:
+            # one sample: the paper's recursion with a rotating phasor, re-anchored to the exact phase
+            # every _CHUNK samples so that rounding does not accumulate
+            if self._n % _CHUNK == 0:
+                self._phasor = np.exp(-1j * self._omega * (self._n * self.dt))
+            self._sum += self._phasor[:, None] * x[0]
+            self._phasor *= self._rot
+        else:
+            self._sum += _chunked_sum(x, self._n, self.dt, self._omega, self._kc, self._ks)
+            end = self._n + n
+            self._phasor = np.exp(-1j * self._omega * (end * self.dt)) if end % _CHUNK else self._phasor
+        self._n += n
+
+    def raw_sum(self) -> np.ndarray:
+        """The paper's recursion as is: ``sum_i x_i exp(-j w t_i)``, shape ``(F, n_signals)``, no ``dt``."""
+        return self._sum.copy()
+
+    def transform(self, rule: str = "trapezoid") -> np.ndarray:
+        """Finite Fourier transform so far, shape ``(F, n_signals)`` [signal unit x s].
+
+        ``rule="trapezoid"`` applies the end-point correction; ``"rectangle"`` is ``dt`` times the raw sum.
+        """
+        out = self._sum * self.dt
+        if rule == "rectangle" or self._n == 0:
+            return out
+        if rule != "trapezoid":
+            raise ValueError(f"unknown integration rule {rule!r} (trapezoid or rectangle)")
+        end_phase = np.exp(-1j * self._omega * self.duration_s)[:, None]
+        return out - 0.5 * self.dt * (self._first[None, :] + self._last[None, :] * end_phase)
+
+    def derivative(self, rule: str = "trapezoid") -> np.ndarray:
+        """Transform of the signals' time derivatives, ``j w X + x(T) e^{-jwT} - x(0)`` (see module doc)."""
+        X = self.transform(rule)
+        end_phase = np.exp(-1j * self._omega * self.duration_s)[:, None]
+        return 1j * self._omega[:, None] * X + self._last[None, :] * end_phase - self._first[None, :]
+
+
+def _chunked_sum(x: np.ndarray, i0: int, dt: float, omega: np.ndarray, kc: np.ndarray,
+                 ks: np.ndarray) -> np.ndarray:
+    """``sum_i x_i exp(-j w (i0 + i) dt)`` for a block starting at absolute sample ``i0``; ``(F, S)``."""
+    n, s = x.shape
+    if n == 1:  # one sample: the paper's recursion literally
+        return np.exp(-1j * omega * (i0 * dt))[:, None] * x[0][None, :]
+    if n <= kc.shape[0]:  # one short chunk: no padding
+        rot = np.exp(-1j * omega * (i0 * dt))[:, None]
+        return rot * (kc[:n].T @ x - 1j * (ks[:n].T @ x))
+    b = kc.shape[0]
+    a = -(-n // b)
+    if a * b != n:
+        x = np.concatenate([x, np.zeros((a * b - n, s))])
+    xt = np.ascontiguousarray(x.T).reshape(s * a, b)  # row (signal, chunk), column sample-in-chunk
+    re = (xt @ kc).reshape(s, a, -1)
+    im = (xt @ ks).reshape(s, a, -1)
+    rot = np.exp(-1j * np.outer((i0 + b * np.arange(a)) * dt, omega))  # (A, F)
+    # sum_a rot[a, k] * (re - j im)[s, a, k]
+    total = np.einsum("ak,sak->ks", rot.real, re) + np.einsum("ak,sak->ks", rot.imag, im)
+    total = total + 1j * (np.einsum("ak,sak->ks", rot.imag, re) - np.einsum("ak,sak->ks", rot.real, im))
+    return total
+
+
+def finite_fourier(x: np.ndarray, dt: float, freqs_hz: np.ndarray | list[float],
+                   rule: str = "trapezoid") -> np.ndarray:
+    """Batch finite Fourier transform of uniformly sampled signals.
+
+    Parameters
+    ----------
+    x
+        Samples, shape ``(N,)`` or ``(N, S)``; time of sample ``i`` is ``i * dt`` from the window start.
+    dt
+        Sample interval [s].
+    freqs_hz
+        Analysis frequencies [Hz].
+    rule
+        ``"trapezoid"`` (default, end-point corrected) or ``"rectangle"`` (the paper's plain recursion x dt).
+
+    Returns
+    -------
+    ndarray
+        Complex, shape ``(F,)`` or ``(F, S)`` [signal unit x s].
+    """
+    x = np.asarray(x, dtype=np.float64)
+    one = x.ndim == 1
+    x2 = x[:, None] if one else x
+    rf = RecursiveFourier(freqs_hz, dt, x2.shape[1])
+    rf.update(x2)
+    out = rf.transform(rule)
+    return out[:, 0] if one else out
+
+
+def direct_dft(t_s: np.ndarray, x: np.ndarray, freqs_hz: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Reference transform ``sum_i w_i x_i exp(-j w t_i)`` by the explicit formula (any sample times).
+
+    ``weights`` default to trapezoid weights of the given times. Slow (``N x F`` exponentials): used to check
+    the fast forms and for irregular samples.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    if weights is None:
+        weights = trapezoid_weights(t)
+    e = np.exp(-1j * np.outer(2.0 * np.pi * np.asarray(freqs_hz, dtype=np.float64), t - t[0]))  # (F, N)
+    return e @ (weights[:, None] * x if x.ndim == 2 else weights * x)
+
+
+def trapezoid_weights(t_s: np.ndarray) -> np.ndarray:
+    """Trapezoid quadrature weights [s] for samples at times ``t_s``."""
+    t = np.asarray(t_s, dtype=np.float64)
+    if len(t) < 2:
+        return np.zeros(len(t))
+    d = np.diff(t)
+    w = np.zeros(len(t))
+    w[:-1] += d / 2
+    w[1:] += d / 2
+    return w
+
+
+def leakage_kernel(nu_hz: np.ndarray, n: int, dt: float, rule: str = "trapezoid") -> np.ndarray:
+    """``K(nu) = sum_i w_i^2 exp(-j 2 pi nu t_i)`` for ``n`` uniform samples (closed form).
+
+    If the time-domain equation error is locally white with variance ``s``, the transforms of it at two
+    frequencies ``f_k, f_l`` have ``E[eps_k conj(eps_l)] = s K(f_k - f_l)`` and ``E[eps_k eps_l] = s K(f_k + f_l)``:
+    this is how finite-window leakage correlates neighbouring frequencies (used by the covariance in
+    :mod:`durumi_fdi.estimate.lsq`).
+    """
+    nu = np.asarray(nu_hz, dtype=np.float64)
+    theta = -2.0 * np.pi * nu * dt
+    z = np.exp(1j * theta)
+    near = np.abs(1 - z) < 1e-9
+    with np.errstate(invalid="ignore", divide="ignore"):
+        geo = np.where(near, n, (1 - np.exp(1j * theta * n)) / np.where(near, 1, 1 - z))
+    k = dt * dt * geo
+    if rule == "trapezoid" and n >= 2:
+        k = k - 0.75 * dt * dt * (1 + np.exp(1j * theta * (n - 1)))
+    return k

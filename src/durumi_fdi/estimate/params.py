@@ -1,0 +1,189 @@
+"""Estimator parameters: defaults in ``pipeline/estimate.toml``, profiles for simulated and real logs."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from durumi_fdi import names
+from durumi_fdi.errors import ConfigError
+from durumi_fdi.flight import Flight
+from durumi_fdi.resources import pipeline_dir
+
+
+def _default_regressors() -> dict[str, tuple[str, ...]]:
+    return {
+        "lift": ("alpha", "q", "de"),
+        "pitch": ("alpha", "q", "de"),
+        "side": ("beta", "p", "r", "dr"),
+        "roll": ("beta", "p", "r", "da", "dr"),
+        "yaw": ("beta", "p", "r", "da", "dr"),
+    }
+
+
+@dataclass(frozen=True)
+class EstimateParams:
+    """Parameters of :func:`durumi_fdi.estimate.estimator.estimate_window` (see ``pipeline/estimate.toml``
+    for the reason of each default)."""
+
+    f_min_hz: float = 0.02
+    f_max_hz: float = 1.0
+    n_freqs: int = 50
+    rule: str = "trapezoid"
+    min_cycles: float = 2.0
+    trim_lead_s: float = 1.0
+    bias_regressor: bool = True
+    trend_regressor: bool = False
+    boundary_term: bool = True
+    actuator_lag: bool = True
+    noise_compensation: bool = True
+    drop_unmeasured: bool = False
+    hold_step_s: float = 0.0
+    covariance: str = "coloured"
+    smooth_bins: int = 0
+    min_duration_s: float = 8.0
+    min_freqs: int = 10
+    max_cond: float = 1.0e4
+    max_corr: float = 0.98
+    max_rel_se: float = 0.5
+    min_input_rms_rad: float = 0.005
+    rate_hz: float = 0.0
+    max_rate_hz: float = 100.0
+    trim_models: tuple[str, ...] = ("longitudinal", "lateral")
+    regressors: dict[str, tuple[str, ...]] = field(default_factory=_default_regressors)
+    stream_interval_s: float = 1.0
+    converge_rel: float = 0.05
+    converge_sigma: float = 2.0
+
+    def freqs_hz(self) -> np.ndarray:
+        return np.linspace(self.f_min_hz, self.f_max_hz, self.n_freqs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (for provenance)."""
+        d = asdict(self)
+        d["regressors"] = {k: list(v) for k, v in self.regressors.items()}
+        d["trim_models"] = list(self.trim_models)
+        return d
+
+
+#: Profiles every parameter file offers (``auto`` chooses one per flight, see :func:`auto_profile`).
+PROFILES = ("flight_test", "simulated", "real")
+_REAL_FORMATS = ("alfa", "ulog", "dataflash")
+
+
+def auto_profile(flight: Flight | None) -> str:
+    """``simulated`` for logs the durumi-fdi simulator wrote, ``real`` for autopilot logs (ALFA, ULog,
+    DataFlash), ``flight_test`` otherwise (a DAQ log with designed inputs)."""
+    if flight is None:
+        return "flight_test"
+    src = flight.metadata.get(names.META_SOURCE, {})
+    if str(src.get("header.source", "")).startswith("durumi-fdi simulator"):
+        return "simulated"
+    if src.get("format") in _REAL_FORMATS:
+        return "real"
+    return "flight_test"
+
+
+def read_doc(path: str | Path | None, default_name: str) -> tuple[dict[str, Any], Path]:
+    """Parse a stage parameter file (default ``pipeline/<default_name>``)."""
+    p = Path(path) if path is not None else pipeline_dir() / default_name
+    try:
+        return tomllib.loads(p.read_text()), p
+    except FileNotFoundError:
+        raise ConfigError("no such parameter file", path=p) from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"not valid TOML: {e}", path=p) from None
+
+
+def profile_values(doc: dict[str, Any], section: str, profile: str | None, flight: Flight | None,
+                   source: str | Path | None) -> tuple[dict[str, Any], str | None]:
+    """``[section]`` updated by ``[profiles.<profile>]``; ``profile`` None uses the file's ``profile`` key,
+    ``"auto"`` resolves with :func:`auto_profile`. Returns the values and the profile used."""
+    values: dict[str, Any] = dict(doc.get(section, {}))
+    profile = profile or doc.get("profile")
+    if profile == "auto":
+        profile = auto_profile(flight)
+    if profile:
+        profiles = doc.get("profiles", {})
+        if profile not in profiles:
+            raise ConfigError(f"unknown profile {profile!r} (have: {', '.join(profiles) or 'none'})",
+                              path=source, place="[profiles]")
+        values.update(profiles[profile])
+    return values, profile
+
+
+def load_params(path: str | Path | None = None, profile: str | None = None,
+                overrides: dict[str, Any] | None = None, flight: Flight | None = None) -> EstimateParams:
+    """Read ``[estimate]`` from a TOML file (default ``pipeline/estimate.toml``), then the profile's
+    ``[profiles.<name>]`` overrides, then ``overrides``. Unknown keys are a :class:`ConfigError`."""
+    doc, p = read_doc(path, "estimate.toml")
+    return params_from_doc(doc, profile, overrides, flight, source=p)
+
+
+def params_from_doc(doc: dict[str, Any], profile: str | None = None, overrides: dict[str, Any] | None = None,
+                    flight: Flight | None = None, source: str | Path | None = None) -> EstimateParams:
+    """Parameters from a parsed ``estimate.toml`` document (as the stage runner passes it)."""
+    values, _ = profile_values(doc, "estimate", profile, flight, source)
+    values.update(overrides or {})
+    return params_from_dict(values, source=source)
+
+
+def params_from_dict(values: dict[str, Any], source: str | Path | None = None) -> EstimateParams:
+    """Build parameters from a dict of field values, checking names and types."""
+    known = {f.name: f for f in fields(EstimateParams)}
+    base = EstimateParams()
+    kw: dict[str, Any] = {}
+    for k, v in values.items():
+        if k not in known:
+            raise ConfigError(f"unknown estimate parameter {k!r}", path=source, place=f"key {k}")
+        default = getattr(base, k)
+        try:
+            if k == "regressors":
+                reg = dict(base.regressors)
+                for eq, lst in dict(v).items():
+                    if eq not in reg:
+                        raise ConfigError(f"unknown equation {eq!r}", path=source, place=f"regressors.{eq}")
+                    reg[eq] = tuple(str(x) for x in lst)
+                kw[k] = reg
+            elif isinstance(default, tuple):
+                kw[k] = tuple(str(x) for x in v)
+            elif isinstance(default, bool):
+                if not isinstance(v, bool):
+                    raise TypeError
+                kw[k] = v
+            else:
+                kw[k] = type(default)(v)
+        except (TypeError, ValueError):
+            raise ConfigError(f"bad value {v!r} for {k}", path=source, place=f"key {k}") from None
+    params = replace(base, **kw)
+    _check(params, source)
+    return params
+
+
+def _check(p: EstimateParams, source: str | Path | None) -> None:
+    from durumi_fdi.estimate.models import EQUATIONS, MODELS, REGRESSORS
+
+    def bad(key: str, why: str) -> ConfigError:
+        return ConfigError(why, path=source, place=f"key {key}")
+
+    if not (0 < p.f_min_hz <= p.f_max_hz) or p.n_freqs < 2:
+        raise bad("f_min_hz", "frequency grid needs 0 < f_min_hz <= f_max_hz and n_freqs >= 2")
+    if p.rule not in ("trapezoid", "rectangle"):
+        raise bad("rule", "rule must be trapezoid or rectangle")
+    if p.covariance not in ("coloured", "plain"):
+        raise bad("covariance", "covariance must be coloured or plain")
+    for m in p.trim_models:
+        if m not in MODELS:
+            raise bad("trim_models", f"unknown model {m!r} (have {', '.join(MODELS)})")
+    for eq, regs in p.regressors.items():
+        if eq not in EQUATIONS:
+            raise bad("regressors", f"unknown equation {eq!r}")
+        for r in regs:
+            if r not in REGRESSORS:
+                raise bad(f"regressors.{eq}", f"unknown regressor {r!r} (have {', '.join(REGRESSORS)})")
+    if p.stream_interval_s <= 0:
+        raise bad("stream_interval_s", "must be > 0")
