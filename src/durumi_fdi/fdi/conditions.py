@@ -102,18 +102,29 @@ def compose_label(cls: str, stuck: Mapping[str, float], actuators: Mapping[str, 
 
 
 def nearest_condition(cls: str, stuck: Mapping[str, float], conditions: Mapping[str, Mapping],
-                      tolerance: float = math.radians(2.6)) -> str | None:
+                      tolerance: float = math.radians(2.6), loss: Mapping[str, float] | None = None,
+                      loss_tolerance: float = 0.1) -> str | None:
     """The reference condition of class ``cls`` nearest to the stuck angles, within ``tolerance`` [rad].
 
-    ``conditions`` maps a label to ``{"fault_class": ..., "stuck": {surface: rad}}``. For a class with
-    no stuck surfaces (loss), the single condition of that class if there is exactly one.
+    ``conditions`` maps a label to ``{"fault_class": ..., "stuck": {surface: rad}, "loss": {surface:
+    fraction}}``. For a class with no stuck surfaces (loss), the condition nearest in lost fraction
+    (within ``loss_tolerance``), or the only one of that class when no fraction is known.
     """
     cands = {k: v for k, v in conditions.items() if v.get("fault_class") == cls}
     if not cands:
         return None
     need = stuck_surfaces(cls)
     if not need:
-        return next(iter(cands)) if len(cands) == 1 else None
+        if not loss:
+            return next(iter(cands)) if len(cands) == 1 else None
+        scored = []
+        for label, info in cands.items():
+            ref = info.get("loss", {})
+            d = [abs(float(f) - float(ref.get(s, math.nan))) for s, f in loss.items()]
+            if d and all(math.isfinite(x) for x in d):
+                scored.append((max(d), label))
+        best = min(scored, default=None)
+        return best[1] if best is not None and best[0] <= loss_tolerance else None
     best, best_d = None, math.inf
     for label, info in cands.items():
         ref = info.get("stuck", {})
@@ -127,11 +138,11 @@ def nearest_condition(cls: str, stuck: Mapping[str, float], conditions: Mapping[
 
 
 def label_for(cls: str, stuck: Mapping[str, float], conditions: Mapping[str, Mapping],
-              tolerance: float = math.radians(2.6)) -> str:
-    """Nearest reference condition, else a composed label (``undetermined`` for that class)."""
+              tolerance: float = math.radians(2.6), loss: Mapping[str, float] | None = None) -> str:
+    """Nearest reference condition, else a composed label in the scheme of the module docstring."""
     if cls in (NORMAL, UNDETERMINED):
         return cls
-    return nearest_condition(cls, stuck, conditions, tolerance) or compose_label(cls, stuck)
+    return nearest_condition(cls, stuck, conditions, tolerance, loss) or compose_label(cls, stuck, loss=loss)
 
 
 def common_surfaces(classes: Sequence[str]) -> tuple[str, ...]:

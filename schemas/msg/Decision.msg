@@ -1,0 +1,20 @@
+# FDI decision (paper Fig. 4) after a window; the last message of a flight is the flight's decision.
+string decision  # normal, fault or undetermined
+string fault_class  # normal, elevator, rudder, aileron, elevator+rudder, elevator_loss, ..., undetermined
+string surface  # isolated surfaces: none, elevator, elevator+rudder, ..., undetermined
+string condition  # Table 3 label (nearest reference condition), e.g. ep5, e0rl10, el30; or undetermined
+float64 stuck_elevator  # [rad] stuck angle of the faulty elevator half (NaN if not stuck or unknown)
+float64 stuck_elevator_sigma  # [rad]
+float64 stuck_rudder  # [rad] stuck angle of the faulty rudder
+float64 stuck_rudder_sigma  # [rad]
+float64 stuck_aileron  # [rad] stuck angle of the faulty aileron
+float64 stuck_aileron_sigma  # [rad]
+float64 confidence  # [1] detection margin |S_F - S_N| / W
+float64 isolation_confidence  # [1] margin of the isolated class over the next one, same units
+float64 s_normal  # [1] Eq. 13 mixture, normal set
+float64 s_fault  # [1] Eq. 13 mixture, best fault set
+string fault_set  # the best fault set
+float64 weight  # [1] W, total weight of the features used
+string features  # features used, comma separated
+string evidence  # why, in words
+uint8 final  # [1] 1 on the flight's last decision

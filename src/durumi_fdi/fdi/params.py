@@ -1,0 +1,131 @@
+"""Parameters of the detect stage, from ``pipeline/detect.toml`` (which gives the reason for each value)."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from durumi_fdi.errors import ConfigError
+from durumi_fdi.resources import pipeline_dir
+
+POINT_MODELS = ("crisp", "gaussian", "triangular")
+
+
+def _default_weights() -> dict[str, float]:
+    return {"Cm_de": 1.0, "Cm_alpha": 1.0, "CL_alpha": 1.0, "Cl_p": 1.0, "Cn_dr": 1.0, "Cl_da": 1.0,
+            "trim_elevator": 1.0, "trim_rudder": 1.0, "trim_aileron": 1.0}
+
+
+@dataclass(frozen=True)
+class DetectParams:
+    """See ``pipeline/detect.toml`` for what each parameter does and why it has its default."""
+
+    point: str = "gaussian"
+    spread_k: float = 1.0
+    interpolation: str = "step"
+    weights: dict[str, float] = field(default_factory=_default_weights)
+    weighting: str = "separability"
+    margin: float = 0.05
+    min_coefficients: int = 1
+    reset_on_trim_flag: bool = False
+    pooling: str = "pooled"
+    change_sigma: float = 4.0
+    condition_tolerance_deg: float = 2.6
+    trim_k_sigma: float = 4.0
+    trim_limit_deg: dict[str, float] = field(default_factory=lambda: {"elevator": 0.5, "aileron": 0.5,
+                                                                       "rudder": 0.5})
+    aileron_sign: float = 1.0
+    trim_table: str = "auto"
+    max_extrapolation_deg: float = 3.0
+    baseline_alpha: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.point not in POINT_MODELS:
+            raise ConfigError(f"similarity.point must be one of {POINT_MODELS}, got {self.point!r}")
+        if self.pooling not in ("pooled", "latest"):
+            raise ConfigError(f"decision.pooling must be pooled or latest, got {self.pooling!r}")
+        if self.weighting not in ("fixed", "separability"):
+            raise ConfigError(f"decision.weighting must be fixed or separability, got {self.weighting!r}")
+        if self.interpolation not in ("step", "linear"):
+            raise ConfigError(f"similarity.interpolation must be step or linear, got {self.interpolation!r}")
+        for name in ("spread_k", "margin", "trim_k_sigma", "max_extrapolation_deg", "condition_tolerance_deg",
+                     "change_sigma"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not 0 < self.baseline_alpha < 1:
+            raise ConfigError(f"baselines.alpha must be in (0, 1), got {self.baseline_alpha!r}")
+        for k, w in self.weights.items():
+            if not (isinstance(w, int | float) and math.isfinite(w) and w >= 0):
+                raise ConfigError(f"weights.{k} must be a finite number >= 0, got {w!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def with_(self, **changes: Any) -> DetectParams:
+        return replace(self, **changes)
+
+
+# TOML layout: section -> {toml key: DetectParams field}
+_LAYOUT = {
+    "similarity": {"point": "point", "spread_k": "spread_k", "interpolation": "interpolation"},
+    "decision": {"weighting": "weighting", "margin": "margin", "min_coefficients": "min_coefficients",
+                 "reset_on_trim_flag": "reset_on_trim_flag", "pooling": "pooling", "change_sigma": "change_sigma",
+                 "condition_tolerance_deg": "condition_tolerance_deg"},
+    "trim_monitor": {"k_sigma": "trim_k_sigma", "limit_deg": "trim_limit_deg", "aileron_sign": "aileron_sign"},
+    "stuck": {"table": "trim_table", "max_extrapolation_deg": "max_extrapolation_deg"},
+    "baselines": {"alpha": "baseline_alpha"},
+}
+
+
+def default_params_path() -> Path:
+    return pipeline_dir() / "detect.toml"
+
+
+def load_params(path: str | Path | None = None, **overrides: Any) -> DetectParams:
+    """Read detect parameters (default ``pipeline/detect.toml``); unknown keys are a :class:`ConfigError`."""
+    p = Path(path) if path is not None else default_params_path()
+    try:
+        data = tomllib.loads(p.read_text())
+    except OSError as e:
+        raise ConfigError(f"cannot read detect parameters: {e.strerror}", path=p) from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"not valid TOML: {e}", path=p) from None
+    return params_from_dict(data, p, **overrides)
+
+
+def params_from_dict(data: Mapping[str, Any], path: str | Path | None = None, **overrides: Any) -> DetectParams:
+    """Detect parameters from the TOML layout of ``pipeline/detect.toml`` (already parsed)."""
+    p = path or "detect parameters"
+    kwargs: dict[str, Any] = {}
+    types = {f.name: f.type for f in fields(DetectParams)}
+    checks = {"float": lambda v: isinstance(v, int | float) and not isinstance(v, bool),
+              "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+              "bool": lambda v: isinstance(v, bool), "str": lambda v: isinstance(v, str)}
+    for section, body in data.items():
+        if section == "weights":
+            if not isinstance(body, dict):
+                raise ConfigError("[weights] must be a table", path=p, place="weights")
+            kwargs["weights"] = {str(k): body[k] for k in body}
+            continue
+        layout = _LAYOUT.get(section)
+        if layout is None or not isinstance(body, dict):
+            raise ConfigError(f"unknown section [{section}] (known: {sorted([*_LAYOUT, 'weights'])})", path=p)
+        for key, value in body.items():
+            if key not in layout:
+                raise ConfigError(f"unknown key (known: {sorted(layout)})", path=p, place=f"{section}.{key}")
+            name = layout[key]
+            want = types[name]
+            ok = checks[want](value) if want in checks else isinstance(value, dict)
+            if not ok:
+                raise ConfigError(f"expected {want}, got {value!r}", path=p, place=f"{section}.{key}")
+            kwargs[name] = value
+    kwargs.update(overrides)
+    try:
+        return DetectParams(**kwargs)
+    except ConfigError as e:
+        raise ConfigError(e.problem, path=p) from None

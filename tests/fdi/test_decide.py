@@ -1,0 +1,162 @@
+"""Decisions (Fig. 4) on constructed flights: normal, stuck elevator, stuck rudder, combination, loss,
+insufficient excitation, in-flight onset."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from durumi_fdi.estimate.types import Window, WindowEstimate
+from durumi_fdi.fdi.decide import compare, detect_flight, first_fault_time
+from durumi_fdi.fdi.params import DetectParams, load_params
+
+PARAMS = load_params()
+
+
+def _decide(synth, ref, cond, seed=3, params=PARAMS, **kw):
+    ests, trims = synth.flight(cond, np.random.default_rng(seed), **kw)
+    return detect_flight(ests, trims, ref, params)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_normal_flight_is_normal(synth, ref, seed):
+    d = _decide(synth, ref, "normal", seed).final
+    assert (d.decision, d.fault_class, d.surface, d.condition) == ("normal", "normal", "none", "normal")
+    assert d.stuck == {} and d.confidence > 0
+
+
+@pytest.mark.parametrize("cond", ["en10", "en5", "ep0", "ep5", "ep10"])
+def test_stuck_elevator_is_isolated_with_its_angle(synth, ref, cond):
+    d = _decide(synth, ref, cond).final
+    assert (d.decision, d.fault_class, d.surface, d.condition) == ("fault", "elevator", "elevator", cond)
+    true = synth.label(cond).stuck["elevator"]
+    assert abs(math.degrees(d.stuck["elevator"] - true)) < 0.5
+    assert "Cm_de" in d.evidence and "stuck" in d.evidence
+
+
+@pytest.mark.parametrize("cond", ["rl5", "rr5"])
+def test_stuck_rudder(synth, ref, cond):
+    d = _decide(synth, ref, cond).final
+    assert (d.fault_class, d.condition) == ("rudder", cond)
+    assert abs(math.degrees(d.stuck["rudder"] - synth.label(cond).stuck["rudder"])) < 0.5
+
+
+@pytest.mark.parametrize("cond", ["e0rl5", "ep5rr5"])
+def test_combination_is_isolated_with_both_angles(synth, ref, cond):
+    d = _decide(synth, ref, cond).final
+    assert (d.fault_class, d.surface, d.condition) == ("elevator+rudder", "elevator+rudder", cond)
+    for s, a in synth.label(cond).stuck.items():
+        assert abs(math.degrees(d.stuck[s] - a)) < 0.5
+
+
+@pytest.mark.parametrize("cond", ["el20", "el30"])
+def test_loss_of_effectiveness_is_named_by_its_fraction(synth, ref, cond):
+    d = _decide(synth, ref, cond).final
+    assert (d.fault_class, d.condition) == ("elevator_loss", cond)
+    assert d.stuck == {}
+    pct = int(re.search(r"effectiveness about (\d+) %", d.evidence).group(1))
+    assert abs(pct - (100 - int(cond[2:]))) <= 6
+
+
+def test_stuck_angle_from_the_lead_of_excitation_windows_without_trim_windows(synth, ref):
+    d = _decide(synth, ref, "ep5", trim_window=False).final
+    assert d.condition == "ep5" and abs(math.degrees(d.stuck["elevator"]) - 5) < 0.5
+    assert "trim from the lead of an excitation window" in d.evidence
+
+
+@pytest.mark.parametrize("cond", ["normal", "ep5"])
+def test_insufficient_excitation_is_undetermined_not_a_guess(synth, ref, cond):
+    d = _decide(synth, ref, cond, excited=False).final
+    assert (d.decision, d.fault_class, d.condition) == ("undetermined",) * 3
+    assert d.evidence.startswith("undetermined: insufficient excitation")
+    assert "input energy" in d.evidence
+
+
+def test_no_windows_at_all_is_undetermined(ref):
+    d = detect_flight([], [], ref).final
+    assert d.decision == "undetermined" and "insufficient excitation" in d.evidence
+
+
+def test_unobserved_surface_is_left_undetermined(synth, ref):
+    # combination flown without lateral excitation and with the rudder trim switched off: nothing can tell
+    # "elevator" from "elevator+rudder", so the rudder must be reported undetermined, not guessed.
+    params = PARAMS.with_(weights={**PARAMS.weights, "trim_rudder": 0.0})
+    d = _decide(synth, ref, "e0rl5", params=params, lateral=False).final
+    assert (d.decision, d.fault_class, d.condition) == ("fault", "undetermined", "undetermined")
+    assert d.surface == "elevator" and abs(math.degrees(d.stuck["elevator"])) < 0.5
+    assert "rudder undetermined (not estimated: Cn_dr)" in d.evidence
+
+
+@pytest.mark.parametrize("reset", [False, True])
+def test_in_flight_onset_is_detected_after_the_onset(synth, ref, reset):
+    rng = np.random.default_rng(11)
+    e1, t1 = synth.flight("normal", rng, t0=0.0)
+    e2, t2 = synth.flight("ep5", rng, t0=70.0)  # fault from 70 s
+    params = PARAMS.with_(reset_on_trim_flag=reset)
+    fd = detect_flight(e1 + e2, t1 + t2, ref, params)
+    assert all(d.decision != "fault" for d in fd.timeline if d.time_ns < 70 * synth.S)
+    onset = 70 * synth.S
+    t = first_fault_time(fd.timeline, onset)
+    assert t is not None and t <= onset + 40 * synth.S
+    assert fd.final.condition == "ep5"
+    after_trim = [d for d in fd.timeline if d.time_ns == 80 * synth.S][0]
+    if reset:
+        # the trim flag at 80 s dropped the pre-onset normal estimates: the decision waits for the new
+        # excitation instead of mixing pre- and post-onset evidence
+        assert after_trim.decision == "undetermined"
+    else:
+        # the new Cm_de estimate (halved: far beyond 4 sigma) restarts its pool
+        assert "Cm_de changed" in fd.final.evidence or fd.final.decision == "fault"
+
+
+def test_trim_monitor_flags_and_similarity_rows(synth, ref):
+    fd = _decide(synth, ref, "ep5")
+    flagged = {c.surface: c.flagged for c in fd.trim_checks}
+    assert flagged == {"elevator": True, "aileron": False, "rudder": False}
+    rows = [r for r in fd.similarities if r.feature == "Cm_de"]
+    assert {r.fault_set for r in rows} == set(ref.fault_classes())
+    by_set = {r.fault_set: r for r in rows}
+    assert by_set["elevator"].s_fault > by_set["elevator"].s_normal
+
+
+def test_compare_margin_makes_close_calls_undetermined():
+    per = {"a": {"normal": 0.5, "fault": 0.55}, "b": {"normal": 1.0, "fault": 1.0}}
+    assert compare(per, margin=0.0).decision == "fault"
+    assert compare(per, margin=0.05).decision == "undetermined"
+    assert compare(per, {"b": 0.0}, margin=0.04).decision == "fault"
+
+
+def test_estimates_outside_every_set_are_undetermined(ref):
+    w = Window(0, 25 * 10**9, "excitation", "elevator")
+    far = WindowEstimate(w, "ok", {"Cm_de": -5.0, "Cm_alpha": 3.0, "CL_alpha": 50.0},
+                         {"Cm_de": 0.01, "Cm_alpha": 0.01, "CL_alpha": 0.01})
+    d = detect_flight([far], [], ref, DetectParams(point="crisp")).final
+    assert d.decision == "undetermined" and "fit neither" in d.evidence
+
+
+def _est(t0, values, se):
+    w = Window(int(t0 * 10**9), int((t0 + 25) * 10**9), "excitation", "elevator")
+    return WindowEstimate(w, "ok", dict(values), {k: se for k in values})
+
+
+def test_evidence_pools_by_inverse_variance_and_restarts_on_change():
+    from durumi_fdi.fdi.decide import Evidence
+
+    ev = Evidence("pooled", change_sigma=4.0)
+    ev.add_estimate(_est(0, {"Cm_de": -1.00}, 0.03))
+    assert ev.add_estimate(_est(30, {"Cm_de": -0.80}, 0.20)) == []  # 1 sigma: pooled, barely moved
+    v = ev.values()["Cm_de"]
+    assert v.value == pytest.approx((-1.0 / 0.03**2 - 0.8 / 0.2**2) / (1 / 0.03**2 + 1 / 0.2**2))
+    assert v.stderr < 0.03
+    notes = ev.add_estimate(_est(60, {"Cm_de": -0.50}, 0.03))  # >10 sigma away: a change, new pool
+    assert notes and "changed" in notes[0]
+    assert ev.values()["Cm_de"].value == -0.50
+    ev.drop_before(10**12)
+    assert "Cm_de" not in ev.values()
+    latest = Evidence("latest")
+    latest.add_estimate(_est(0, {"Cm_de": -1.0}, 0.03))
+    latest.add_estimate(_est(30, {"Cm_de": -0.9}, 0.03))
+    assert latest.values()["Cm_de"].value == -0.9
