@@ -17,7 +17,7 @@ from typing import Any
 from durumi_fdi import names
 from durumi_fdi.errors import DurumiError
 from durumi_fdi.flight import Flight
-from durumi_fdi.jobs.stages import STAGES, Context, load_graph, load_params
+from durumi_fdi.jobs.stages import STAGES, Context, StageSpec, load_graph, load_params
 from durumi_fdi.mcapio import is_up_to_date, write_flight
 from durumi_fdi.mcapio.read import read_flight
 
@@ -32,22 +32,45 @@ def output_path(log: str | Path, out_dir: str | Path) -> Path:
     return Path(out_dir) / f"{p.stem if p.is_file() else p.name}.mcap"
 
 
-def run_flight(flight: Flight, ctx: Context, stages: list[str] | None = None,
-               timings: dict[str, float] | None = None) -> Flight:
-    """Apply the stages after ingest to an in-memory flight (the pure core of ``run``)."""
+def available_stages(stages: list[str] | None = None) -> list[StageSpec]:
+    """The stages of the graph after ingest that this install provides, in order (``stages`` filters).
+
+    A stage whose module is not installed is left out (and so is not recorded as having run); an
+    import error inside an existing stage module is a bug and propagates.
+    """
+    out = []
     for spec in load_graph():
         if spec.name == "ingest" or (stages is not None and spec.name not in stages):
             continue
-        if spec.name not in STAGES and spec.name in STAGE_MODULES:
-            importlib.import_module(STAGE_MODULES[spec.name])
-        if spec.name not in STAGES:
-            continue  # a stage not available in this install is skipped, and reported as such
+        module = STAGE_MODULES.get(spec.name)
+        if spec.name not in STAGES and module is not None:
+            try:
+                importlib.import_module(module)
+            except ModuleNotFoundError as e:
+                if e.name != module:
+                    raise
+        if spec.name in STAGES:
+            out.append(spec)
+    return out
+
+
+def run_flight(flight: Flight, ctx: Context, stages: list[str] | None = None,
+               timings: dict[str, float] | None = None) -> Flight:
+    """Apply the stages after ingest to an in-memory flight (the pure core of ``run``)."""
+    for spec in available_stages(stages):
         t0 = time.perf_counter()
         ctx.params.setdefault(spec.name, load_params(spec))
         flight = STAGES[spec.name](flight, ctx)
         if timings is not None:
             timings[spec.name] = round(time.perf_counter() - t0, 4)
     return flight
+
+
+def input_files(log: str | Path) -> list[Path]:
+    """The files a log's result depends on: the log and, if present, its ``<stem>.truth.json`` sidecar."""
+    log = Path(log)
+    sidecar = log.with_name(log.stem + ".truth.json")
+    return [log, sidecar] if log.is_file() and sidecar.is_file() else [log]
 
 
 def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None, reference: str | None = None,
@@ -58,12 +81,17 @@ def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None
     log = Path(log)
     out = output_path(log, out_dir)
     started = time.perf_counter()
-    params = {"aircraft": aircraft, "reference": reference, "format": fmt, "stages": stages,
-              "graph": [s.name for s in load_graph()]}
     summary: dict[str, Any] = {"log": str(log), "output": str(out), "status": "ok", "timings": {}}
     try:
-        if not force and out.exists() and _up_to_date(out, params, log):
-            return {**summary, "status": "skipped", **_result_fields(read_flight(out, attachments=False))}
+        # The stages that will run and their parameter files are part of the parameters: a stage that
+        # becomes available, or an edited pipeline/*.toml, makes an existing output out of date.
+        specs = available_stages(stages)
+        params = {"aircraft": aircraft, "reference": reference, "format": fmt, "stages": stages,
+                  "graph": [s.name for s in specs], "stage_params": {s.name: load_params(s) for s in specs}}
+        inputs = input_files(log)
+        if not force and out.exists() and _up_to_date(out, params, inputs):
+            flight = read_flight(out, topics=[names.FDI_DECISION], attachments=False)
+            return {**summary, "status": "skipped", **_result_fields(flight)}
         t0 = time.perf_counter()
         flight = ingest(log, format=fmt, aircraft=aircraft)
         summary["timings"]["ingest"] = round(time.perf_counter() - t0, 4)
@@ -72,23 +100,24 @@ def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None
                       reference=reference, log_path=log)
         flight = run_flight(flight, ctx, stages, summary["timings"])
         t0 = time.perf_counter()
-        write_flight(out, flight, stage="run", params=params, inputs=[log], started=started)
+        write_flight(out, flight, stage="run", params=params, inputs=inputs, started=started)
         summary["timings"]["write"] = round(time.perf_counter() - t0, 4)
         summary.update(_result_fields(flight))
     except DurumiError as e:
-        summary.update(status="failed", error=e.message)
+        summary.update(status="failed", error=e.message, exit_code=e.exit_code)
     except Exception as e:  # a bug must not stop a batch: report it with its traceback
-        summary.update(status="failed", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc())
+        summary.update(status="failed", error=f"{type(e).__name__}: {e}", exit_code=1,
+                       traceback=traceback.format_exc())
     summary["wall_s"] = round(time.perf_counter() - started, 4)
     return summary
 
 
-def _up_to_date(out: Path, params: dict[str, Any], log: Path) -> bool:
+def _up_to_date(out: Path, params: dict[str, Any], inputs: list[Path]) -> bool:
     try:
         meta = read_flight(out, topics=[], attachments=False).metadata
     except DurumiError:
         return False
-    return is_up_to_date(meta, "run", params, [log])
+    return is_up_to_date(meta, "run", params, inputs)
 
 
 def _result_fields(flight: Flight) -> dict[str, Any]:

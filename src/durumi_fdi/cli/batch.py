@@ -1,0 +1,68 @@
+"""``durumi-fdi batch``: many logs through the whole stage graph, on a local process pool or a Dask cluster."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from durumi_fdi.cli.app import emit, handle_errors, json_option, main
+from durumi_fdi.cli.run import parse_stages, stages_option
+
+
+def _human(s: dict) -> str:
+    where = f"Dask at {s['scheduler']}" if s["executor"] == "dask" else f"{s['workers']} worker processes"
+    rate = f", {s['logs_per_s']} logs/s" if s.get("logs_per_s") else ""
+    rows = [f"batch {s['run_id']}: {s['logs']} logs: {s['ok']} ok, {s['skipped']} skipped (up to date), "
+            f"{s['failed']} failed in {s['wall_s']} s{rate} on {where}"]
+    if s["interrupted"]:
+        rows.append("  interrupted: run the same command again to resume")
+    rows += [f"  failed: {f['error']}" for f in s["failed_logs"]]
+    rows.append(f"  journal: {s['journal']}")
+    return "\n".join(rows)
+
+
+@main.command()
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--out", "out_dir", type=click.Path(path_type=Path), required=True,
+              help="Output folder: one <log>.mcap per log, batch.jsonl, summary.json.")
+@click.option("--workers", type=click.IntRange(min=0), default=None,
+              help="Local worker processes [default: the usable CPUs]; 0 runs in this process (no crash isolation).")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Run on this existing Dask distributed cluster instead (needs durumi-fdi[dask]).")
+@click.option("--retries", type=click.IntRange(min=0), default=1, show_default=True,
+              help="Dask: re-runs of a task that raised.")
+@click.option("--aircraft", default=None, help="Aircraft for every log [default: from each log's header].")
+@click.option("--reference", default=None, help="Reference library for the detect stage.")
+@click.option("--format", "fmt", default=None,
+              help="Read every named file as this format; walked folders yield only logs of this format.")
+@stages_option
+@click.option("--force", is_flag=True, help="Re-run logs whose outputs are up to date.")
+@click.option("--no-progress", is_flag=True, help="No progress bar on stderr.")
+@json_option
+@handle_errors
+def batch(paths: tuple[Path, ...], out_dir: Path, workers: int | None, scheduler: str | None, retries: int,
+          aircraft: str | None, reference: str | None, fmt: str | None, stages_opt: str | None, force: bool,
+          no_progress: bool, as_json: bool) -> None:
+    """Run the stage graph on every log under PATHS (files or folders, walked recursively).
+
+    Each finished log is appended to OUTDIR/batch.jsonl at once; a failed log never stops the others; the
+    summary goes to OUTDIR/summary.json. Re-running skips logs whose inputs and parameters are unchanged,
+    so a stopped batch resumes. Exit status 1 if any log failed, 130 if interrupted.
+    """
+    from durumi_fdi.batch.runner import run_batch
+
+    if workers is not None and scheduler is not None:
+        raise click.UsageError("give --workers or --scheduler, not both")
+    summary = run_batch(paths, out_dir, workers=workers, scheduler=scheduler, aircraft=aircraft,
+                        reference=reference, fmt=fmt, force=force, stages=parse_stages(stages_opt),
+                        retries=retries, progress=not no_progress)
+    if as_json:
+        emit(summary, True)
+    else:
+        click.echo(_human(summary), err=True)
+    if summary["interrupted"]:
+        sys.exit(130)
+    if summary["failed"]:
+        sys.exit(1)
