@@ -24,7 +24,7 @@ from durumi_fdi.fdi.params import DetectParams, load_params, params_from_dict
 from durumi_fdi.fdi.reference import Reference, load_reference
 from durumi_fdi.fdi.trim_monitor import TRIM_SURFACES, TrimObservation, trim_observations
 from durumi_fdi.flight import Channel, Flight
-from durumi_fdi.jobs.stages import Context, stage
+from durumi_fdi.jobs.stages import Context, StageSkipped, stage
 from durumi_fdi.mcapio import write_flight
 from durumi_fdi.mcapio.provenance import file_digest
 from durumi_fdi.mcapio.read import read_flight
@@ -173,8 +173,8 @@ def _reference_for(ctx: Context) -> tuple[Reference, str]:
         return ctx.reference, "<in memory>"
     path = Path(ctx.reference) if ctx.reference else default_reference_path(ctx.aircraft_name)
     if path is None:
-        raise StageError("detect needs a reference library (--reference REF.json; build one with "
-                         "`durumi-fdi reference build`)")
+        raise StageSkipped(f"no reference library for aircraft {ctx.aircraft_name or '?'} (pass --reference "
+                           "REF.json; build one with `durumi-fdi reference build`)")
     if not path.is_file():
         return load_reference(path), str(path)  # the error names the file
     st = path.stat()  # a batch loads it once per worker; an edited file is re-read

@@ -17,7 +17,7 @@ from typing import Any
 from durumi_fdi import names
 from durumi_fdi.errors import DurumiError
 from durumi_fdi.flight import Flight
-from durumi_fdi.jobs.stages import STAGES, Context, StageSpec, load_graph, load_params
+from durumi_fdi.jobs.stages import STAGES, Context, StageSkipped, StageSpec, load_graph, load_params
 from durumi_fdi.mcapio import is_up_to_date, write_flight
 from durumi_fdi.mcapio.read import read_flight
 
@@ -55,12 +55,20 @@ def available_stages(stages: list[str] | None = None) -> list[StageSpec]:
 
 
 def run_flight(flight: Flight, ctx: Context, stages: list[str] | None = None,
-               timings: dict[str, float] | None = None) -> Flight:
-    """Apply the stages after ingest to an in-memory flight (the pure core of ``run``)."""
+               timings: dict[str, float] | None = None, skipped: dict[str, str] | None = None) -> Flight:
+    """Apply the stages after ingest to an in-memory flight (the pure core of ``run``).
+
+    A stage raising :class:`StageSkipped` is left out; its reason goes to ``skipped``.
+    """
     for spec in available_stages(stages):
         t0 = time.perf_counter()
         ctx.params.setdefault(spec.name, load_params(spec))
-        flight = STAGES[spec.name](flight, ctx)
+        try:
+            flight = STAGES[spec.name](flight, ctx)
+        except StageSkipped as e:
+            if skipped is not None:
+                skipped[spec.name] = str(e)
+            continue
         if timings is not None:
             timings[spec.name] = round(time.perf_counter() - t0, 4)
     return flight
@@ -98,7 +106,10 @@ def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None
         ac_name = aircraft or flight.metadata.get(names.META_AIRCRAFT, {}).get("name")
         ctx = Context(aircraft=load_aircraft_or_none(ac_name) if ac_name else None, aircraft_name=ac_name,
                       reference=reference, log_path=log)
-        flight = run_flight(flight, ctx, stages, summary["timings"])
+        skipped: dict[str, str] = {}
+        flight = run_flight(flight, ctx, stages, summary["timings"], skipped)
+        if skipped:
+            summary["skipped_stages"] = skipped
         t0 = time.perf_counter()
         write_flight(out, flight, stage="run", params=params, inputs=inputs, started=started)
         summary["timings"]["write"] = round(time.perf_counter() - t0, 4)

@@ -29,6 +29,13 @@ class Context:
 
 
 StageFn = Callable[[Flight, Context], Flight]
+
+
+class StageSkipped(Exception):  # noqa: N818 - a signal, not an error
+    """Raised by a stage that cannot apply to this flight (e.g. no reference for its aircraft).
+
+    ``run`` records the reason under ``skipped_stages`` and goes on; it is not a failure.
+    """
 STAGES: dict[str, StageFn] = {}
 
 

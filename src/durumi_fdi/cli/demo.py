@@ -1,0 +1,69 @@
+"""``durumi-fdi demo``: the whole pipeline on the embedded default campaign, and the detection table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from durumi_fdi.cli.app import emit, handle_errors, json_option, main
+
+
+def _pct(v: float | None) -> str:
+    return "    -" if v is None else f"{100 * v:5.1f}%"
+
+
+def table(summary: dict) -> str:
+    """The detection table: each method's figures against the issue's targets."""
+    ev = summary["evaluation"]
+    rows = [
+        f"durumi-fdi demo: {summary['campaign']} on {summary['aircraft']}, seed {summary['seed']}; "
+        f"held-out flights in {summary['results']}",
+        "",
+        f"{'method':<12} {'detection':>10} {'false alarm':>12} {'isolation':>10} {'stuck MAE':>10} "
+        f"{'30% loss':>9} {'delay':>8}",
+    ]
+    for name, s in ev["methods"].items():
+        mae = s.get("stuck_angle_mae_deg")
+        delay = (s.get("detection_delay_s") or {}).get("mean")
+        rows.append(f"{name:<12} {_pct(s.get('detection_rate')):>10} {_pct(s.get('false_alarm_rate')):>12} "
+                    f"{_pct(s.get('isolation_accuracy')):>10} "
+                    f"{'-' if mae is None else f'{mae:.2f} deg':>10} {_pct(s.get('loss30_detection_rate')):>9} "
+                    f"{'-' if delay is None else f'{delay:.0f} s':>8}")
+    rows.append(f"{'target':<12} {'>= 99%':>10} {'<= 1%':>12} {'>= 95%':>10} {'<= 1 deg':>10} {'>= 90%':>9}")
+    sim = ev["methods"].get("similarity", {})
+    if sim.get("flights"):
+        rows.append("")
+        rows.append(f"flights evaluated: {sim['flights']}")
+    rows += ["", f"reference: {summary['reference']}", f"report:    {summary['report']}",
+             "timings:   " + ", ".join(f"{k} {v:.0f} s" for k, v in summary["timings_s"].items())]
+    return "\n".join(rows)
+
+
+@main.command()
+@click.option("-o", "--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
+              show_default=True, help="Folder for logs, results, reference and report.")
+@click.option("--flights-train", default=2, show_default=True, help="Training flights per condition.")
+@click.option("--flights-test", default=1, show_default=True, help="Held-out flights per condition.")
+@click.option("--seed", default=2009, show_default=True, help="Campaign seed (held-out flights use another).")
+@click.option("--workers", type=int, default=None, help="Worker processes (default: the usable CPUs).")
+@click.option("--conditions", default=None, help="Comma-separated Table 3 labels (default: the whole campaign).")
+@json_option
+@handle_errors
+def demo(out: Path, flights_train: int, flights_test: int, seed: int, workers: int | None,
+         conditions: str | None, as_json: bool) -> None:
+    """Simulate a small Table 1 campaign, run the whole pipeline, and print the detection table.
+
+    Training flights build the reference library; the held-out flights (other seeds) are detected
+    and evaluated against their ground truth beside the paper's statistical baseline and a
+    chi-square test. Everything is written under OUT; re-running reuses finished results.
+    """
+    from durumi_fdi.demo import run_demo
+
+    summary = run_demo(out, flights_train=flights_train, flights_test=flights_test, seed=seed, workers=workers,
+                       conditions=conditions.split(",") if conditions else None,
+                       say=lambda s: click.echo(s, err=True))
+    if as_json:
+        emit(summary, True)
+    else:
+        click.echo(table(summary))
