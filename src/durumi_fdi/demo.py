@@ -16,7 +16,7 @@ from typing import Any
 DEFAULT_SEED = 2009  # the paper's year; any seed reproduces its own campaign bit for bit
 
 
-def run_demo(out: str | Path, *, flights_train: int = 2, flights_test: int = 1, seed: int = DEFAULT_SEED,
+def run_demo(out: str | Path, *, flights_train: int = 3, flights_test: int = 1, seed: int = DEFAULT_SEED,
              workers: int | None = None, conditions: list[str] | None = None, campaign: str = "table1",
              say: Callable[[str], None] = lambda s: None, progress: bool = True) -> dict[str, Any]:
     """Run the demo into ``out``; returns a JSON-able summary with the evaluation figures and paths."""

@@ -43,7 +43,7 @@ def table(summary: dict) -> str:
 @main.command()
 @click.option("-o", "--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
               show_default=True, help="Folder for logs, results, reference and report.")
-@click.option("--flights-train", default=2, show_default=True, help="Training flights per condition.")
+@click.option("--flights-train", default=3, show_default=True, help="Training flights per condition.")
 @click.option("--flights-test", default=1, show_default=True, help="Held-out flights per condition.")
 @click.option("--seed", default=2009, show_default=True, help="Campaign seed (held-out flights use another).")
 @click.option("--workers", type=int, default=None, help="Worker processes (default: the usable CPUs).")

@@ -35,7 +35,7 @@ from durumi_fdi.model.faults import Fault, check_faults, effective_derivatives, 
 from durumi_fdi.model.sensors import draw_errors, gps_mask, measured_columns
 from durumi_fdi.model.trim import Trim, trim
 from durumi_fdi.model.turbulence import dryden_gusts, dryden_params
-from durumi_fdi.names import ACTUATORS
+from durumi_fdi.names import ACTUATORS, COEFFICIENTS
 
 TRUTH_FORMAT = "durumi-fdi truth 1"
 #: Canonical CSV columns the simulator writes, in order, with their SI units.
@@ -309,7 +309,8 @@ def _truth(plan: FlightPlan, aircraft: Aircraft, tr: Trim, faults: tuple[Fault, 
     truth = {
         "format": TRUTH_FORMAT, "condition": plan.condition, "aircraft": aircraft.name, "seed": int(seed),
         "faults": [f.to_json() for f in faults],
-        "true_derivatives": aircraft.aero.as_dict(),
+        # every coefficient the estimator reports; a term the aerodynamic model lacks (CY_da) is truly 0
+        "true_derivatives": {**dict.fromkeys(COEFFICIENTS, 0.0), **aircraft.aero.as_dict()},
         "effective_derivatives": effective_derivatives(aircraft.aero, faults),
         "surface_gains": surface_gains(faults),
         "windows": windows,
