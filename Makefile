@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= demo-out
 
-.PHONY: demo test test-fast lint bench clean
+.PHONY: demo test test-fast lint bench clean reference heldout
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,3 +33,21 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) $(DEMO_OUT) .pytest_cache .ruff_cache
+
+## The shipped default reference library of the simulated DURUMI-II (training seeds 101, 102).
+REF_WORK ?= out/reference-build
+reference: $(STAMP)
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 4 --seed 101 --out $(REF_WORK)/sim --jobs 2
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 16 --seed 102 --conditions normal --out $(REF_WORK)/sim_n --jobs 2
+	$(BIN)/durumi-fdi batch $(REF_WORK)/sim $(REF_WORK)/sim_n -o $(REF_WORK)/est --aircraft durumi2 \
+		--stages segment,estimate --workers 2
+	$(BIN)/durumi-fdi reference build $(REF_WORK)/est --aircraft durumi2 --out pipeline/reference/durumi2_reference.json
+
+## Held-out evaluation (seeds never used for the reference): 8 flights per condition + 100 normal flights.
+HELDOUT ?= out/heldout
+heldout: $(STAMP)
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 8 --seed 201 --out $(HELDOUT)/sim --jobs 2
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 100 --seed 202 --conditions normal --out $(HELDOUT)/sim_n --jobs 2
+	$(BIN)/durumi-fdi batch $(HELDOUT)/sim $(HELDOUT)/sim_n -o $(HELDOUT)/results --aircraft durumi2 \
+		--reference pipeline/reference/durumi2_reference.json --workers 2
+	$(BIN)/durumi-fdi evaluate $(HELDOUT)/results --report docs/heldout --json > $(HELDOUT)/evaluation.json
