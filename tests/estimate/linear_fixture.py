@@ -122,10 +122,12 @@ def simulate(seed: int, duration_s: float = 40.0, excitations: list[Excitation] 
              rate_hz: float = 50.0, stuck_right_elevator: float | None = None, gust: float = 1.0,
              noise: float = 1.0, moment_noise: float = 1.0, start_ns: int = 1_000_000_000,
              derivatives: dict | None = None, geo: Geometry = GEOMETRY,
-             sensor_noise: dict[str, float] | None = None) -> FixtureFlight:
+             sensor_noise: dict[str, float] | None = None, yaw_damper: float = 0.0) -> FixtureFlight:
     """Simulate one flight; returns the canonical :class:`Flight` and the truth.
 
     ``noise`` scales every sensor's noise; ``sensor_noise`` overrides single sensors' sigmas (SI).
+    ``yaw_damper`` [rad of rudder per rad/s of yaw rate] closes a yaw damper, ``dr = cmd + k r`` (the logged
+    rudder is what it commands).
     """
     rng = np.random.default_rng(seed)
     d = dict(TRUE if derivatives is None else derivatives)
@@ -141,6 +143,7 @@ def simulate(seed: int, duration_s: float = 40.0, excitations: list[Excitation] 
     de_right_cmd = de_left.copy()
     de_right = de_right_cmd if stuck_right_elevator is None else np.full(n, stuck_right_elevator)
     A, B = _matrices(geo, d)
+    A = A + yaw_damper * np.outer(B[:, 2], np.eye(6)[4])  # rudder = command + k r: closed loop on r
     # trim of the perturbation model: the actual mean elevator deviation is relative to the normal trim.
     de_act = 0.5 * (de_left + de_right) - DE0
     da_act = cmd["aileron"]
@@ -176,6 +179,7 @@ def simulate(seed: int, duration_s: float = 40.0, excitations: list[Excitation] 
     alpha_aero = ALPHA0 + X[:, 0] + ag_hist[:, 0]
     beta_aero = X[:, 2] + ag_hist[:, 1]
     q, p, r, phi = X[:, 1], X[:, 3], X[:, 4], X[:, 5]
+    dr_act = cmd["rudder"] + yaw_damper * r
     # flow angles with gusts act on the aerodynamics: forces from the aerodynamic angles
     qbar = 0.5 * RHO * V0**2
     cl0 = geo.mass * G / (qbar * geo.s)
@@ -215,7 +219,7 @@ def simulate(seed: int, duration_s: float = 40.0, excitations: list[Excitation] 
     flight.add(Channel(names.ATTITUDE, "Attitude", tn, {
         "roll": noisy(phi, 0.002), "pitch": noisy(theta, 0.002), "yaw": noisy(np.cumsum(r) * h, 0.002)}))
     da = cmd["aileron"]
-    dr = cmd["rudder"]
+    dr = dr_act
     flight.add(Channel(names.CONTROLS, "Controls", tn, {
         "elevator_left": de_left[idx], "elevator_right": de_right_cmd[idx],
         "aileron_left": da[idx], "aileron_right": -da[idx],

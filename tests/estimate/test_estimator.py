@@ -50,7 +50,11 @@ def test_noisy_turbulent_flight_is_within_a_few_standard_errors():
     assert e.ok, e.reason
     for c in ("CL_alpha", "Cm_alpha", "Cm_q", "Cm_de"):
         assert abs(e.values[c] - TRUE[c]) < 4 * e.stderr[c], (c, e.values[c], e.stderr[c])
-        assert 0 < e.stderr[c] < 0.2 * abs(TRUE[c])
+        # the fixture's coloured moment disturbance biases the pitch equation (process noise the regressors
+        # respond to); the band-consistency check widens its standard errors for that: the precision
+        # before the widening must still be useful
+        widen = np.sqrt(e.fit["inflation_" + ("lift" if c.startswith("CL") else "pitch")])
+        assert 0 < e.stderr[c] / widen < 0.2 * abs(TRUE[c])
 
 
 def test_stuck_right_elevator_halves_cm_de_referred_to_the_commanded_elevator():
@@ -59,7 +63,8 @@ def test_stuck_right_elevator_halves_cm_de_referred_to_the_commanded_elevator():
     assert e.ok, e.reason
     half = TRUE["Cm_de"] / 2
     assert abs(e.values["Cm_de"] - half) < 4 * e.stderr[c := "Cm_de"], (e.values[c], e.stderr[c])
-    assert abs(e.values["Cm_de"] - TRUE["Cm_de"]) > 10 * e.stderr["Cm_de"]
+    # far from the healthy value even with the standard error widened for the fixture's process noise
+    assert abs(e.values["Cm_de"] - TRUE["Cm_de"]) > 5 * e.stderr["Cm_de"]
     # the trim the estimator reports is the commanded one (both halves alike)
     assert e.trim["elevator_left"] == pytest.approx(e.trim["elevator_right"])
 

@@ -3,8 +3,11 @@
 Pipeline for one window: signals on a uniform grid (:mod:`.signals`) -> reference (trim) values from the
 first ``trim_lead_s`` seconds -> per-sample series (:func:`.models.series`) -> finite Fourier transforms at
 the frequency grid (:class:`.fourier.RecursiveFourier`) -> for each model (longitudinal / lateral): the
-identifiability checks (:mod:`.identifiability`), the real-part least squares with a bias regressor and the
-coloured-residual covariance (:mod:`.lsq`) -> a :class:`~durumi_fdi.estimate.types.WindowEstimate`.
+inputs sorted into excited, moving (kept as regressors, e.g. a yaw damper's rudder) and still, each
+equation solved by the real-part least squares with a bias regressor and a covariance that allows for
+coloured residuals, the timing of stepped inputs and model error (:mod:`.equation`, :mod:`.lsq`,
+:mod:`.timing`), the identifiability checks (:mod:`.identifiability`), coefficients that a moving input
+makes unidentifiable withheld -> a :class:`~durumi_fdi.estimate.types.WindowEstimate`.
 
 Trim and bias: the deviations are taken from the mean of the first second (a robust trim, not the first
 sample), and every equation carries a bias regressor, the transform of a constant, ``int_0^T e^{-jwt} dt``.
@@ -23,8 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from durumi_fdi.estimate import identifiability as ident
-from durumi_fdi.estimate import lsq
+from durumi_fdi.estimate import lsq, timing
 from durumi_fdi.estimate.actuator import LagFilter
+from durumi_fdi.estimate.equation import Band, Equation, solve_equation
 from durumi_fdi.estimate.fourier import RecursiveFourier
 from durumi_fdi.estimate.models import (
     INPUT_SURFACE,
@@ -105,11 +109,14 @@ class WindowTransform:
         self._tail = np.zeros((0, len(NOISY_SERIES)))
         start = {"de": ref.de, "da": ref.da, "dr": ref.dr}
         self._lag = {u: LagFilter(tau, dt, hold, start[u]) for u, tau in zip(("de", "da", "dr"), taus, strict=True)}
+        self._commands: list[np.ndarray] = []  # blocks of (de, da, dr, qbar/qbar0) as logged, for the timing term
 
     def update(self, data: dict[str, np.ndarray]) -> None:
         """Add a block of samples (field -> array, same length; missing fields may be absent)."""
         n = len(data["q"])
         full = {k: data[k] if k in data else np.full(n, np.nan) for k in _SIGNAL_FIELDS}
+        self._commands.append(np.column_stack([full["de"], full["da"], full["dr"],
+                                               np.maximum(full["qbar"], 1.0) / self.ref.qbar]))
         for u, lag in self._lag.items():
             if u in data:
                 full[u] = lag(data[u])
@@ -129,12 +136,29 @@ class WindowTransform:
 
     def noise_variance(self) -> dict[str, float]:
         """Per-sample variance of white measurement noise in each measured-state series, from the mean
-        square second difference (``E[(x_{i+1} - 2 x_i + x_{i-1})^2] = 6 s^2`` for white noise; the
-        aircraft's own motion adds ~1e-3 of that at 50 Hz)."""
+        square second difference (``E[(x_{i+1} - 2 x_i + x_{i-1})^2] = 6 s^2`` for white noise). The signal's
+        own high-frequency content adds to it: in calm air ~1e-4 of it for alpha and ~1 % for the rates at
+        50 Hz, in the simulator's light turbulence ~10 % for alpha and ~15 % for q (gusts are real flow
+        angle, not noise), which over-compensates and leaves CL_alpha ~+0.6 % high there."""
         if self._d2_n == 0:
             return dict.fromkeys(NOISY_SERIES, 0.0)
         v = self._d2_sum / (6.0 * self._d2_n)
         return {k: float(x) for k, x in zip(NOISY_SERIES, v, strict=True)}
+
+    def step_jumps(self) -> dict[str, np.ndarray]:
+        """Step parts of the commanded inputs' increments (:func:`~durumi_fdi.estimate.timing.step_jumps`),
+        for ``de, da, dr`` and their ``qbar/qbar0``-scaled forms ``r_de, r_da, r_dr`` [rad]."""
+        if not self._commands:
+            return {}
+        c = np.vstack(self._commands)
+        self._commands = [c]
+        j = np.nan_to_num(timing.step_jumps(c[:, :3]))
+        ratio = 0.5 * (c[1:, 3] + c[:-1, 3])
+        out = {}
+        for i, u in enumerate(("de", "da", "dr")):
+            out[u] = j[:, i]
+            out["r_" + u] = j[:, i] * ratio
+        return out
 
     @property
     def duration_s(self) -> float:
@@ -159,6 +183,7 @@ class ModelFit:
     reason: str = ""
     equations: list[EquationFit] = field(default_factory=list)
     figures: dict[str, float] = field(default_factory=dict)
+    withheld: set[str] = field(default_factory=set)  # coefficients fitted but not identifiable from the window
 
     def values(self) -> tuple[dict[str, float], dict[str, float]]:
         vals: dict[str, float] = {}
@@ -166,6 +191,8 @@ class ModelFit:
         for eq in self.equations:
             se = eq.result.stderr
             for i, c in enumerate(eq.coefficients):
+                if c in self.withheld:
+                    continue
                 vals[c] = float(eq.result.theta[i])
                 ses[c] = float(se[i])
         return vals, ses
@@ -196,78 +223,190 @@ def fit_models(tr: WindowTransform, params: EstimateParams, models: tuple[str, .
     noise = tr.noise_variance() if params.noise_compensation else {}
     n_s = tr.rf.n_samples
     k0 = dt * dt * (n_s - 1.5 if params.rule == "trapezoid" and n_s >= 2 else n_s)  # sum of squared weights
-    leak = None
-    if params.covariance == "coloured":
-        leak = lsq.leakage_model(fu, tr.rf.n_samples, dt, params.smooth_bins or None, params.rule)
+    band = Band.build(fu, tr.rf.n_samples, dt, params.smooth_bins or None, params.rule,
+                      params.covariance == "coloured")
+    jumps = tr.step_jumps() if params.timing_fraction > 0 else {}
     for model in models:
-        out.append(_fit_model(model, tr, params, fu, X, dX, nuis, leak, T, dict(figures_common),
+        out.append(_fit_model(model, tr, params, band, X, dX, nuis, jumps, dict(figures_common),
                               {k: v * k0 * n_used for k, v in noise.items()}))
     return out
 
 
-def _fit_model(model: str, tr: WindowTransform, params: EstimateParams, fu: np.ndarray, X: np.ndarray,
-               dX: np.ndarray, nuis: np.ndarray, leak: lsq.LeakageModel | None, T: float,
-               figures: dict[str, float], noise_power: dict[str, float]) -> ModelFit:
+def _fit_model(model: str, tr: WindowTransform, params: EstimateParams, band: Band, X: np.ndarray,
+               dX: np.ndarray, nuis: np.ndarray, jumps: dict[str, np.ndarray], figures: dict[str, float],
+               noise_power: dict[str, float]) -> ModelFit:
+    """Fit one model.
+
+    Inputs fall in classes by in-band RMS: *excited* (``>= min_input_rms_rad``: their derivatives are what the
+    window is for; at least one is needed), *moving* (``>= input_floor_rad``) and still (left out). A moving
+    input stays in the model: a surface that feedback moves (a yaw damper's rudder during an aileron input)
+    and is left out puts its moment on the derivative of the state it follows. An input that follows a state
+    regressor outright (``|r| > max_corr``, :func:`_follows`) is moving whatever its RMS, and that state is
+    taken out instead: the input's column, exact where the state's is noisy, carries both effects, which no
+    fit can tell apart. Coefficients the moving inputs make unidentifiable are fitted but withheld.
+    """
     short = _SHORT[model]
-    included = []
-    weak = []
+    fu, T = band.freqs_hz, tr.duration_s
+    excited, moving, still = [], [], []
     for u in MODEL_INPUTS[model]:
         s = REGRESSORS[u][0]
         if s in tr.unavailable:
             continue
         rms = ident.band_rms(X[:, SERIES_INDEX[s]], nuis, fu, T)
         figures[f"rms_{u}"] = rms
-        if rms >= params.min_input_rms_rad:
-            included.append(u)
-        else:
-            weak.append(f"{INPUT_SURFACE[u]} in-band RMS {np.degrees(rms):.2f} deg < "
-                        f"{np.degrees(params.min_input_rms_rad):.2f} deg")
-    if not included:
+        (excited if rms >= params.min_input_rms_rad else moving if rms >= params.input_floor_rad else still).append(u)
+    follows: dict[str, str] = {}  # input -> state regressor it follows
+    for u in excited + moving:
+        state, r = _follows(u, model, X, nuis, tr.unavailable)
+        figures[f"follow_{u}"] = r
+        if r > params.max_corr:
+            follows[u] = state
+            if u in excited:
+                excited.remove(u)
+                moving.append(u)
+    weak = [f"{INPUT_SURFACE[u]} follows {_STATE_NAMES[follows[u]]} (|r| = {figures[f'follow_{u}']:.4f}: feedback)"
+            if u in follows else f"{INPUT_SURFACE[u]} in-band RMS {np.degrees(figures[f'rms_{u}']):.2f} deg < "
+                                 f"{np.degrees(params.min_input_rms_rad):.2f} deg" for u in moving + still]
+    if not excited:
         why = "; ".join(weak) if weak else "no control input recorded"
         return ModelFit(model, INSUFFICIENT_EXCITATION if weak else INSUFFICIENT_DATA,
                         f"no excitation: {why}", figures=figures)
-    fits = []
-    notes = list(weak)
-    for eq in MODELS[model]:
-        regs = [r for r in params.regressors[eq] if not (REGRESSORS[r][2] and r not in included)]
-        lacking = sorted(({regressor_series(eq, r) for r in regs} | _dependent_series(eq)) & tr.unavailable)
-        if lacking and params.drop_unmeasured:
-            unmeasured = [r for r in regs if regressor_series(eq, r) in tr.unavailable]
-            if _dependent_series(eq) & tr.unavailable or set(unmeasured) & _ESSENTIAL.get(eq, set()):
-                notes.append(f"{eq} equation skipped ({', '.join(lacking)} not measured)")
-                continue
-            regs = [r for r in regs if r not in unmeasured]
-            notes.append(f"{eq} equation without {', '.join(unmeasured)} (not measured; its effect is absorbed "
-                         f"by the other coefficients)")
-        elif lacking:
-            return ModelFit(model, INSUFFICIENT_DATA, f"{eq} equation needs {', '.join(lacking)} (not measured)",
-                            figures=figures)
-        ser = [regressor_series(eq, r) for r in regs]
-        A = np.column_stack([X[:, SERIES_INDEX[s]] for s in ser] + [nuis])
-        Y = dependent(eq, X, dX, tr.ref, tr.geo)
-        npow = np.array([noise_power.get(x, 0.0) for x in ser] + [0.0] * nuis.shape[1]) if noise_power else None
-        bnd = None
-        if params.boundary_term and leak is not None and eq in _BOUNDARY:
-            z = np.exp(-2j * np.pi * fu * T)
-            var = sum((c * gain(tr.geo, tr.ref)) ** 2 * tr.noise_variance().get(st, 0.0)
-                      for st, c, gain in _BOUNDARY[eq])
-            bnd = (z, var)
-        res = lsq.solve(A, Y, leak, fu, npow, bnd)
-        coefs = tuple(coefficient_name(eq, r) for r in regs)
-        fits.append(EquationFit(eq, coefs, res))
-        figures[f"r2_{eq}"] = res.r2
-        figures[f"dof_{eq}"] = float(res.dof)
-        k = len(regs)
-        se_c, se_p = res.stderr[:k], res.stderr_plain[:k]
-        figures[f"se_ratio_{eq}"] = float(np.median(se_c / np.where(se_p > 0, se_p, np.nan)))
-    if not fits:
+    notes = [f"{INPUT_SURFACE[u]} in-band RMS {np.degrees(figures[f'rms_{u}']):.2f} deg: left out" for u in still]
+    dropped = set(follows.values())
+    eqs = _equations(model, excited + moving, dropped, tr, params, band, X, dX, nuis, jumps, noise_power, notes)
+    if isinstance(eqs, ModelFit):
+        eqs.figures.update(figures)
+        return eqs
+    if not eqs:
         return ModelFit(model, INSUFFICIENT_DATA, "; ".join(notes), figures=figures)
-    check = ident.check(fits, included, params, model)
+    sigma_t = params.timing_fraction * tr.rf.dt
+    fits = []
+    for eq in eqs:
+        out = solve_equation(eq, band, tr.rf.dt, sigma_t, params.consistency_alpha)
+        res = out.result
+        fits.append(EquationFit(eq.name, eq.coefficients, res))
+        figures[f"r2_{eq.name}"] = res.r2
+        figures[f"dof_{eq.name}"] = float(res.dof)
+        figures[f"consistency_{eq.name}"] = out.consistency
+        figures[f"inflation_{eq.name}"] = out.inflation
+        if out.inflation > 1:
+            notes.append(f"{eq.name} equation: halves of the band disagree (chi2/k = {out.consistency:.1f}), "
+                         f"standard errors x{np.sqrt(out.inflation):.1f} for model error")
+        k = eq.k
+        se_c, se_p = res.stderr[:k], res.stderr_plain[:k]
+        figures[f"se_ratio_{eq.name}"] = float(np.median(se_c / np.where(se_p > 0, se_p, np.nan)))
+    withheld: set[str] = set()
+    checked = fits
+    if moving:
+        reduced = _equations(model, excited, dropped, tr, params, band, X, dX, nuis, jumps, noise_power, [])
+        if isinstance(reduced, list) and reduced:
+            checked = [EquationFit(eq.name, eq.coefficients, solve_equation(eq, band, tr.rf.dt, sigma_t, 0.0).result)
+                       for eq in reduced]
+        for u in moving:
+            if u in follows:  # the input's coefficients carry the state's too; the state's are not fitted
+                lost = sorted({coefficient_name(f.equation, x) for f in fits for x in (u, follows[u])
+                               if x in params.regressors[f.equation]})
+            else:
+                lost = sorted(_withhold(fits, checked, u, params))
+            withheld.update(lost)
+            what = (f"{INPUT_SURFACE[u]} follows {_STATE_NAMES[follows[u]]} (|r| = {figures[f'follow_{u}']:.4f}: "
+                    f"feedback, e.g. a damper): their effects cannot be told apart and are fitted together on the "
+                    f"{INPUT_SURFACE[u]}'s column" if u in follows else
+                    f"{INPUT_SURFACE[u]} not excited but moving (in-band RMS "
+                    f"{np.degrees(figures[f'rms_{u}']):.2f} deg): kept as regressor")
+            notes.append(what + (f"; {', '.join(lost)} not identifiable from this window" if lost else ""))
+    figures[f"n_withheld_{short}"] = float(len(withheld))
+    check = ident.check(checked, excited, params, model)
     figures[f"cond_{short}"] = check.cond
     figures[f"corr_max_{short}"] = check.corr_max
-    status = OK if check.ok else INSUFFICIENT_EXCITATION
-    reason = "; ".join(notes + ([check.reason] if check.reason else []))
-    return ModelFit(model, status, reason, fits, figures)
+    problems = [check.reason] if check.reason else []
+    problems += [f"{ident.PRIMARY[u]} not identifiable (confounded with a moving input)" for u in excited
+                 if ident.PRIMARY[u] in withheld]
+    status = OK if not problems else INSUFFICIENT_EXCITATION
+    return ModelFit(model, status, "; ".join(notes + problems), fits, figures, withheld)
+
+
+def _follows(u: str, model: str, X: np.ndarray, nuis: np.ndarray, unavailable: set[str]) -> tuple[str, float]:
+    """The state regressor (name in :data:`REGRESSORS`) of ``model`` that input ``u`` correlates with most, and
+    ``|r|`` (real-part inner
+    products over the used band, bias projected out): near 1 for a surface driven by feedback of that state."""
+    states = [r for r in _MODEL_STATES[model] if REGRESSORS[r][0] not in unavailable]
+
+    def stacked(z: np.ndarray) -> np.ndarray:
+        v = np.concatenate([z.real, z.imag])
+        if nuis.shape[1]:
+            N = np.vstack([nuis.real, nuis.imag])
+            v = v - N @ np.linalg.lstsq(N, v, rcond=None)[0]
+        return v / max(float(np.linalg.norm(v)), 1e-300)
+
+    x = stacked(X[:, SERIES_INDEX[REGRESSORS[u][0]]])
+    best, r_max = "", 0.0
+    for st in states:
+        r = abs(float(stacked(X[:, SERIES_INDEX[REGRESSORS[st][0]]]) @ x))
+        if r > r_max:
+            best, r_max = st, r
+    return best, r_max
+
+
+#: State regressors an input of each model may follow, and their names for messages.
+_MODEL_STATES = {"longitudinal": ("alpha", "q"), "lateral": ("beta", "p", "r")}
+_STATE_NAMES = {"alpha": "alpha", "q": "pitch rate", "beta": "beta", "p": "roll rate", "r": "yaw rate"}
+
+
+def _withhold(full: list[EquationFit], reduced: list[EquationFit], u: str, params: EstimateParams) -> set[str]:
+    """Coefficients not to report because of the moving input ``u``: those whose standard error exceeds
+    ``max_rel_se`` of their value in the fit with ``u``, when that is ``u``'s doing (its own derivatives, or a
+    standard error grown more than ``max_se_inflation`` times over the fit without the moving inputs)."""
+    se_red = {c: float(f.result.stderr[i]) for f in reduced for i, c in enumerate(f.coefficients)}
+    suffix = REGRESSORS[u][1]
+    out = set()
+    for f in full:
+        for i, c in enumerate(f.coefficients):
+            v, se = float(f.result.theta[i]), float(f.result.stderr[i])
+            if se <= params.max_rel_se * abs(v):
+                continue
+            own = c.split("_", 1)[1] == suffix
+            grown = c in se_red and se > params.max_se_inflation * se_red[c]
+            if own or grown:
+                out.add(c)
+    return out
+
+
+def _equations(model: str, inputs: list[str], dropped: set[str], tr: WindowTransform, params: EstimateParams,
+               band: Band, X: np.ndarray, dX: np.ndarray, nuis: np.ndarray, jumps: dict[str, np.ndarray],
+               noise_power: dict[str, float], notes: list[str]) -> list[Equation] | ModelFit:
+    """The model's equations with the control inputs ``inputs`` and without the state regressors ``dropped``
+    (a refusal when a needed signal is missing)."""
+    out = []
+    for name in MODELS[model]:
+        regs = [r for r in params.regressors[name]
+                if not (REGRESSORS[r][2] and r not in inputs) and r not in dropped]
+        lacking = sorted(({regressor_series(name, r) for r in regs} | _dependent_series(name)) & tr.unavailable)
+        if lacking and params.drop_unmeasured:
+            unmeasured = [r for r in regs if regressor_series(name, r) in tr.unavailable]
+            if _dependent_series(name) & tr.unavailable or set(unmeasured) & _ESSENTIAL.get(name, set()):
+                notes.append(f"{name} equation skipped ({', '.join(lacking)} not measured)")
+                continue
+            regs = [r for r in regs if r not in unmeasured]
+            notes.append(f"{name} equation without {', '.join(unmeasured)} (not measured; its effect is absorbed "
+                         f"by the other coefficients)")
+        elif lacking:
+            return ModelFit(model, INSUFFICIENT_DATA, f"{name} equation needs {', '.join(lacking)} (not measured)")
+        ser = [regressor_series(name, r) for r in regs]
+        fu, T = band.freqs_hz, tr.duration_s
+        npow = np.array([noise_power.get(x, 0.0) for x in ser] + [0.0] * nuis.shape[1]) if noise_power else None
+        bnd = None
+        if params.boundary_term and band.leak is not None and name in _BOUNDARY:
+            z = np.exp(-2j * np.pi * fu * T)
+            var = sum((c * gain(tr.geo, tr.ref)) ** 2 * tr.noise_variance().get(st, 0.0)
+                      for st, c, gain in _BOUNDARY[name])
+            bnd = (z, var)
+        controls = {i: jumps[s] for i, (r, s) in enumerate(zip(regs, ser, strict=True))
+                    if REGRESSORS[r][2] and s in jumps}
+        A = np.column_stack([X[:, SERIES_INDEX[s]] for s in ser] + [nuis])
+        out.append(Equation(name, tuple(coefficient_name(name, r) for r in regs), A,
+                            dependent(name, X, dX, tr.ref, tr.geo), npow, bnd, controls))
+    return out
 
 
 def _pitch_gain(g: Geometry, r: Reference) -> float:

@@ -51,6 +51,10 @@ class EstimateParams:
     max_corr: float = 0.98
     max_rel_se: float = 0.5
     min_input_rms_rad: float = 0.005
+    input_floor_rad: float = 0.0002
+    max_se_inflation: float = 2.0
+    timing_fraction: float = 0.2887
+    consistency_alpha: float = 0.2
     rate_hz: float = 0.0
     max_rate_hz: float = 100.0
     trim_models: tuple[str, ...] = ("longitudinal", "lateral")
@@ -185,5 +189,9 @@ def _check(p: EstimateParams, source: str | Path | None) -> None:
         for r in regs:
             if r not in REGRESSORS:
                 raise bad(f"regressors.{eq}", f"unknown regressor {r!r} (have {', '.join(REGRESSORS)})")
+    if not (0 <= p.consistency_alpha < 1):
+        raise bad("consistency_alpha", "must be in [0, 1) (0 switches the band-consistency check off)")
+    if p.timing_fraction < 0 or p.input_floor_rad < 0 or p.max_se_inflation < 1:
+        raise bad("timing_fraction", "need timing_fraction >= 0, input_floor_rad >= 0, max_se_inflation >= 1")
     if p.stream_interval_s <= 0:
         raise bad("stream_interval_s", "must be > 0")

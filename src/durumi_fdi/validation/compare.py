@@ -224,16 +224,17 @@ DIAGNOSTIC_PROPERTIES = (
     "moments/m-aero-lbsft", "moments/l-aero-lbsft", "aero/qbar-psf", "velocities/vt-fps", "aero/alpha-rad",
     "aero/beta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
     "velocities/p-aero-rad_sec", "velocities/q-aero-rad_sec", "velocities/r-aero-rad_sec",
-    "fcs/elevator-pos-rad", "fcs/left-aileron-pos-rad", "fcs/rudder-pos-rad",
+    "fcs/elevator-pos-rad", "fcs/left-aileron-pos-rad", "fcs/rudder-pos-rad", "forces/fby-aero-lbs",
 )
 
 
 def exact_moment_fit(plan: JsbsimPlan, seed: int) -> dict[str, dict[str, float]]:
     """Least squares of JSBSim's exact aero moments on the states, with inertial vs air-relative rates.
 
-    Pitch: Cm on (1, α, q̂, δe) over the first window exciting the elevator; roll: Cl on (1, β, p̂, r̂,
-    δa[, δr]) over the first window exciting the aileron (δr left out when it does not move). Returns
-    ``{"inertial": {...}, "air": {...}, "equivalent": {...}}`` of Cm_alpha, Cm_q, Cm_de, Cl_p, Cl_da.
+    Pitch: Cm on (1, α, q̂, δe) over the first window exciting the elevator; roll: Cl (and side force: CY)
+    on (1, β, p̂, r̂, δa[, δr]) over the first window exciting the aileron (δr left out when it does not move).
+    Returns ``{"inertial": {...}, "air": {...}, "equivalent": {...}}`` of Cm_alpha, Cm_q, Cm_de, Cl_p, Cl_da,
+    CY_beta.
     Noise-free and estimator-free: it tells what the data can give a model without α̇. In calm air the
     two rate sets are equal; in turbulence their difference is the rotary gust the gyros cannot see.
     """
@@ -250,6 +251,7 @@ def exact_moment_fit(plan: JsbsimPlan, seed: int) -> dict[str, dict[str, float]]
     ml = (t >= ail.start_s) & (t < ail.start_s + ail.duration_s)
     cm = x["moments/m-aero-lbsft"][mp] / (qs[mp] * c_ft)
     cl = x["moments/l-aero-lbsft"][ml] / (qs[ml] * b_ft)
+    cy = x["forces/fby-aero-lbs"][ml] / qs[ml]
     out: dict[str, dict[str, float]] = {}
     for kind, suffix in (("inertial", "-rad_sec"), ("air", "-aero-rad_sec")):
         reg = np.column_stack([np.ones(mp.sum()), x["aero/alpha-rad"][mp],
@@ -260,6 +262,52 @@ def exact_moment_fit(plan: JsbsimPlan, seed: int) -> dict[str, dict[str, float]]
         if np.std(x["fcs/rudder-pos-rad"][ml]) > 1e-4:
             cols.append(x["fcs/rudder-pos-rad"][ml])
         th_l = np.linalg.lstsq(np.column_stack(cols), cl, rcond=None)[0]
-        out[kind] = {"Cm_alpha": th_m[1], "Cm_q": th_m[2], "Cm_de": th_m[3], "Cl_p": th_l[2], "Cl_da": th_l[4]}
+        th_y = np.linalg.lstsq(np.column_stack(cols), cy, rcond=None)[0]
+        out[kind] = {"Cm_alpha": th_m[1], "Cm_q": th_m[2], "Cm_de": th_m[3], "Cl_p": th_l[2], "Cl_da": th_l[4],
+                     "CY_beta": th_y[1]}
     out["equivalent"] = {k: f.truth["equivalent_derivatives"][k] for k in out["air"]}
     return {k: {n: float(val) for n, val in d.items()} for k, d in out.items()}
+
+
+def _noise_free(plan: JsbsimPlan) -> JsbsimPlan:
+    from durumi_fdi.validation.jsbsim_flight import SensorNoise
+
+    return replace(plan, noise=SensorNoise(0, 0, 0, 0, 0, 0, 0))
+
+
+def _truth_window_errors(plan: JsbsimPlan, seed: int, work: Path, stem: str, surface: str,
+                         names: Sequence[str]) -> tuple[dict[str, float], dict[str, float]]:
+    """Relative errors and relative reported standard errors of ``names`` over the truth window of ``surface``."""
+    csv, _ = write_flight(fly(plan, seed), work, stem)
+    comp = compare_flight(csv, segmentation="truth", aircraft=AIRCRAFT_FILE.get(plan.model))
+    errs = {e.name: e for e in comp.errors if e.window == surface and e.name in names}
+    return ({k: e.rel_equivalent for k, e in errs.items()},
+            {k: e.stderr / abs(e.equivalent) for k, e in errs.items()})
+
+
+def edge_timing_sweep(plan: JsbsimPlan, seed: int, work: str | Path, offsets_s: Sequence[float],
+                      names: Sequence[str] = ("Cm_de", "Cm_q", "Cm_alpha")) -> list[tuple[float, dict, dict]]:
+    """Noise-free flights of ``plan``'s first elevator 3-2-1-1 moved later by each offset (a fraction of the
+    50 Hz log's sample interval): where its edges fall inside the sample interval, nothing else, changes.
+    Returns ``(offset, relative errors, relative reported standard errors)`` per offset (truth window)."""
+    elev = next(e for e in plan.excitations if "elevator" in e.surfaces and e.input == "3211")
+    out = []
+    for k, off in enumerate(offsets_s):
+        moved = _noise_free(replace(plan, excitations=(replace(elev, start_s=elev.start_s + off),)))
+        err, se = _truth_window_errors(moved, seed, Path(work), f"edge_sweep_{k}", "elevator", names)
+        out.append((float(off), err, se))
+    return out
+
+
+def integration_step_check(plan: JsbsimPlan, seed: int, work: str | Path, sim_rates_hz: Sequence[float],
+                           surface: str = "aileron+rudder",
+                           names: Sequence[str] = ("Cl_p", "CY_beta")) -> list[tuple[float, dict]]:
+    """Noise-free flights of ``plan`` at JSBSim integration rates ``sim_rates_hz``: relative errors of ``names``
+    over the truth window of ``surface``. JSBSim's Euler steps make the state derivative respond to the
+    state half a step late; what shrinks with the step is that, what stays is the estimator's or the model's."""
+    out = []
+    for hz in sim_rates_hz:
+        err, _ = _truth_window_errors(_noise_free(replace(plan, sim_hz=float(hz))), seed, Path(work),
+                                      f"sim_rate_{int(hz)}", surface, names)
+        out.append((float(hz), err))
+    return out

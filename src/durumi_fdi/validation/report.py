@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 import tempfile
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from durumi_fdi.model.aircraft import load_aircraft
@@ -22,12 +24,23 @@ from durumi_fdi.validation.compare import (
     PAPER_COEFFICIENTS,
     FlightComparison,
     SummaryRow,
+    compare_flight,
+    edge_timing_sweep,
     exact_moment_fit,
+    integration_step_check,
     run_validation,
     scenarios,
     summarize,
 )
-from durumi_fdi.validation.jsbsim_flight import AIRCRAFT_FILE, Autopilot, JsbsimPlan, SensorNoise, _new_fdm
+from durumi_fdi.validation.jsbsim_flight import (
+    AIRCRAFT_FILE,
+    Autopilot,
+    JsbsimPlan,
+    SensorNoise,
+    _new_fdm,
+    fly,
+    write_flight,
+)
 from durumi_fdi.validation.jsbsim_truth import (
     TrueDerivatives,
     check_against_jsbsim,
@@ -126,7 +139,8 @@ def segmentation_lines(comps: Sequence[FlightComparison]) -> list[str]:
 
 
 def findings(rows: Sequence[SummaryRow], limit: float = 0.05) -> list[str]:
-    """Coefficients whose median error exceeds ``limit`` or whose ±2σ coverage is below 80 %."""
+    """Coefficients whose median error exceeds ``limit`` or whose ±2σ coverage is below 80 %, with their
+    coverage either way (a bias the reported σ covers is honest, one it does not is not)."""
     out = []
     for r in rows:
         if r.segmentation != "truth":
@@ -134,14 +148,33 @@ def findings(rows: Sequence[SummaryRow], limit: float = 0.05) -> list[str]:
         bad_bias = abs(r.median_rel_equivalent) > limit
         bad_cov = r.coverage_2sigma < 0.8
         if bad_bias or bad_cov:
-            what = []
-            if bad_bias:
-                what.append(f"median error {_pct(r.median_rel_equivalent)}")
-            if bad_cov:
-                what.append(f"only {100 * r.coverage_2sigma:.0f} % of windows within ±2σ "
-                            f"(scatter {_apct(r.scatter_rel)}, reported σ {_apct(r.mean_rel_stderr)})")
-            out.append(f"- *{r.scenario}*, {r.coefficient} ({r.window} window): {', '.join(what)}")
+            what = f"median error {_pct(r.median_rel_equivalent)}, " if bad_bias else ""
+            cover = f"only {100 * r.coverage_2sigma:.0f} %" if bad_cov else f"{100 * r.coverage_2sigma:.0f} %"
+            out.append(f"- *{r.scenario}*, {r.coefficient} ({r.window} window): {what}{cover} of windows within "
+                       f"±2σ (scatter {_apct(r.scatter_rel)}, reported σ {_apct(r.mean_rel_stderr)})"
+                       + ("" if bad_cov else ": the reported σ covers it"))
     return out or [f"- none: every coefficient within {100 * limit:.0f} % and ±2σ coverage ≥ 80 %"]
+
+
+def _cover(rows: dict[str, SummaryRow], names: Sequence[str]) -> str:
+    """'Cm_de +16 % with 100 % of windows within ±2σ, ...' for the rows present."""
+    return ", ".join(f"{k} ({_pct(rows[k].median_rel_equivalent)}) has {100 * rows[k].coverage_2sigma:.0f} % of its "
+                     f"windows within ±2σ (reported σ {_apct(rows[k].mean_rel_stderr)})" for k in names if k in rows)
+
+
+def _best(sweep: list[tuple[float, dict, dict]]) -> tuple[float, dict, dict]:
+    return min(sweep, key=lambda r: abs(r[1]["Cm_de"]))
+
+
+def _dropped_rudder(plan: JsbsimPlan, seed: int, work: Path) -> dict[str, float]:
+    """The aileron window of one yaw-damper flight estimated with a still rudder dropped from the model (the
+    estimator's old rule): what the damper's moment does to the yaw damping."""
+    from durumi_fdi.estimate.params import load_params
+
+    csv, _ = write_flight(fly(plan, seed), work, f"damper_dropped_{seed}")
+    old_rule = replace(load_params(profile="flight_test"), input_floor_rad=1.0, max_corr=1.0)
+    comp = compare_flight(csv, segmentation="truth", aircraft=AIRCRAFT_FILE.get(plan.model), estimate_params=old_rule)
+    return {e.name: e.estimate for e in comp.errors if e.window == "aileron"}
 
 
 def build(seeds: Sequence[int], work: Path) -> str:
@@ -156,14 +189,25 @@ def build(seeds: Sequence[int], work: Path) -> str:
     diag = exact_moment_fit(plans["light turbulence"], seeds[0])
     diag_calm = exact_moment_fit(base, seeds[0])
     diag_3211 = exact_moment_fit(plans["calm, 3-2-1-1"], seeds[0])
-    fold_err = {name: max(abs(d["inertial"][k] / d["equivalent"][k] - 1) for k in d["equivalent"])
+    fold_err = {name: max(abs(d["inertial"][k] / d["equivalent"][k] - 1) for k in d["equivalent"] if k != "CY_beta")
                 for name, d in (("multisine", diag_calm), ("3211", diag_3211))}
     ap = Autopilot()
     b_m = load_aircraft(AIRCRAFT_FILE[base.model]).b
     rate_gain = ap.k_r * 2 * trim["airspeed"] / b_m  # rudder per unit of r-hat
     damper = {k: td.equivalent[f"{k[:2]}_dr"] * rate_gain for k in ("Cn_r", "Cl_r")}
-    seen = {r.coefficient: r for r in rows if r.scenario == "calm, 3-2-1-1, yaw damper on"
+    damper_scen = "calm, 3-2-1-1, yaw damper on"
+    seen = {r.coefficient: r for r in rows if r.scenario == damper_scen
             and r.segmentation == "truth" and r.window == "aileron"}
+    follow = [e.fit["follow_dr"] for c in comps if c.scenario == damper_scen and c.segmentation == "truth"
+              for e in c.estimates if e.window.surface == "aileron" and "follow_dr" in e.fit]
+    dropped = _dropped_rudder(plans[damper_scen], seeds[0], work)
+    offsets = [0.0025 * k for k in range(8)]
+    sweep = edge_timing_sweep(plans["calm, 3-2-1-1"], seeds[0], work, offsets)
+    steps = integration_step_check(base, seeds[0], work, (200.0, 1000.0))
+    turb = {r.coefficient: r for r in rows if r.scenario == "light turbulence" and r.segmentation == "truth"}
+    calm = {r.coefficient: r for r in rows if r.scenario == "calm" and r.segmentation == "truth"}
+    cy_eq = diag_calm["equivalent"]["CY_beta"]
+    cy_fit = (diag_calm["inertial"]["CY_beta"] - cy_eq) / abs(cy_eq)
     wall = time.perf_counter() - t0
     import jsbsim
 
@@ -277,25 +321,77 @@ def build(seeds: Sequence[int], work: Path) -> str:
         "",
         "The calm-air rows check the *equivalent* (α̇-folded) truth itself: a model without α̇ fitted to "
         f"JSBSim's exact moments lands within {100 * fold_err['multisine']:.1f} % of it over the multisine "
-        f"windows and within {100 * fold_err['3211']:.1f} % over the 3-2-1-1 windows; estimator errors "
-        "beyond that are the estimator's own. In turbulence, with the air-relative rates the fit recovers "
-        "the truth; with the inertial rates the damping and control derivatives shrink. The estimator, "
-        "which can only use the gyros, inherits that bias in turbulence, and it falls as the excitation "
-        "grows (compare the 1.5× amplitude scenario). Its reported standard errors do not cover a bias of "
-        "this kind.",
+        f"windows and within {100 * fold_err['3211']:.1f} % over the 3-2-1-1 windows. In turbulence, with the "
+        "air-relative rates the fit recovers the truth; with the inertial rates the damping and control "
+        "derivatives shrink. The estimator, which can only use the gyros, inherits that bias, and it falls "
+        "as the excitation grows (compare the 1.5× amplitude scenario); without a measurement of the gusts "
+        "no equation-error fit removes it. What the estimator does is notice it: process noise biases the "
+        "low and the high half of the frequency band differently, and when the two halves' estimates "
+        "disagree beyond their standard errors, the band-consistency check widens the standard errors by "
+        "√(χ²/k) (`estimate/equation.py`). In light turbulence "
+        + _cover(turb, ("Cm_de", "Cm_q", "Cl_p")) + ". The roll equation's halves disagree less than "
+        "the pitch equation's, so treat roll damping from a turbulent flight as biased towards zero by up to "
+        "the amount above even where its σ looks small.",
+        "",
+        "### Stepped inputs: where an edge falls inside the sample interval",
+        "",
+        "The 3-2-1-1 biases of Cm_de and Cm_q are neither noise (the scatter across flights is small) nor "
+        "the model (the exact-moment fit above gets close). They come from the input's timing. The "
+        "finite Fourier transform treats the logged elevator as linear between samples, i.e. puts each edge "
+        "in the middle of the 20 ms interval in which the log shows it; JSBSim moves the surface at one of "
+        "its own 5 ms steps, and with this schedule the edges fall 5 ms after or 10 ms before that middle. "
+        "Below the short period α, q and δe are nearly collinear and the estimates follow the input's timing "
+        "at about 0.7 % of Cm_de per millisecond. Moving the same noise-free 3-2-1-1 later by fractions of "
+        "the sample interval changes nothing but where its edges fall:",
+        "",
+        "| 3-2-1-1 moved by | Cm_de | Cm_q | Cm_alpha | reported σ of Cm_de |",
+        "|---|---|---|---|---|",
+        *[f"| {1000 * off:.1f} ms | {_pct(err['Cm_de'])} | {_pct(err['Cm_q'])} | {_pct(err['Cm_alpha'])} | "
+          f"{_apct(se['Cm_de'])} |" for off, err, se in sweep],
+        "",
+        f"With the edges at the middle of their intervals ({1000 * _best(sweep)[0]:.1f} ms) the estimator is "
+        f"right to {_apct(abs(_best(sweep)[1]['Cm_de']))} on Cm_de. The log does not say where inside its "
+        "interval an edge was, so this cannot be corrected; it is an uncertainty, and the estimator reports "
+        "it: the edges' timing (uniform over the sample interval, shared by the edges of one input) enters "
+        "the covariance (`estimate/timing.py`). Across the sweep Cm_de scatters by "
+        f"{_apct(statistics.pstdev(e['Cm_de'] for _, e, _ in sweep))} and the reported σ is "
+        f"{_apct(statistics.mean(se['Cm_de'] for _, _, se in sweep))} (noise-free). All the seeds of the "
+        "3-2-1-1 scenarios put their edges at the same places, so in the tables above this error is common "
+        "to every flight: a bias across seeds, inside the reported σ. Smooth inputs (the multisines) have "
+        "no edges and keep their σ.",
+        "",
+        "### Calm-air roll damping and side force",
+        "",
+        "Two calm-air figures the reported σ is tight around are not the estimator's: "
+        f"Cl_p's {_pct(calm['Cl_p'].median_rel_equivalent) if 'Cl_p' in calm else '—'} is JSBSim's "
+        "integration (its Euler steps make the state derivative respond to the state half a step late, "
+        "which equation error reads as extra damping): the same noise-free flight gives "
+        + ", ".join(f"Cl_p {_pct(err['Cl_p'])} at {hz:.0f} Hz" for hz, err in steps) + ". "
+        f"CY_beta's {_pct(calm['CY_beta'].median_rel_equivalent) if 'CY_beta' in calm else '—'} is in the "
+        "data: the exact side-force fit of JSBSim's own aerodynamic force over the same window gives "
+        f"{_pct(cy_fit)} (the best linear "
+        "slope over the manoeuvre's β is not the tables' slope at trim). A model error that every part of the "
+        "band shares is invisible to the band-consistency check, so σ does not cover it.",
         "",
         "### A yaw damper left on",
         "",
         "In the *yaw damper on* scenario the damper (δr = δr_trim + "
-        f"{ap.k_r} r) keeps moving the rudder during the aileron 3-2-1-1. The rudder's in-band RMS is below "
-        "the estimator's threshold, so it drops the δr regressor, and the rudder's moment, proportional "
-        f"to r, lands in the yaw damping: expected shift Cn_dr · {ap.k_r} · 2V/b = {damper['Cn_r']:+.4f} "
-        f"(Cl_r: {damper['Cl_r']:+.4f})"
-        + (f"; measured median Cn_r {seen['Cn_r'].median_estimate:.4f} against {seen['Cn_r'].equivalent:.4f}"
-           if "Cn_r" in seen else "")
-        + ". Feedback that moves a surface in proportion to a state makes that surface's effect "
-        "indistinguishable from the state's; dropping it on an RMS threshold turns it into a bias, which "
-        "the reported σ does not show.",
+        f"{ap.k_r} r) keeps moving the rudder during the aileron 3-2-1-1, below the estimator's excitation "
+        "threshold. Dropping δr for that (what the estimator used to do) puts the rudder's moment, "
+        f"proportional to r, on the yaw damping: expected shift Cn_dr · {ap.k_r} · 2V/b = {damper['Cn_r']:+.4f}"
+        f" (Cl_r: {damper['Cl_r']:+.4f})"
+        + (f"; with δr dropped, Cn_r comes out {dropped['Cn_r']:.4f} against {td.equivalent['Cn_r']:.4f} "
+           f"(seed {seeds[0]})" if "Cn_r" in dropped else "")
+        + ". The estimator now keeps a control input that moves as a regressor even when it is not "
+        "excited. Here the rudder follows the yaw rate outright"
+        + (f" (|r| = {statistics.median(follow):.4f} in band)" if follow else "")
+        + ", so no fit can tell Cn_r from Cn_dr: the rudder's column carries both effects and Cn_r, Cn_dr, "
+        "Cl_r, Cl_dr, CY_r, CY_dr are not reported from this window; the reason says why. The other "
+        "derivatives stay: in the aileron window "
+        + ", ".join(f"{k} {_pct(seen[k].median_rel_equivalent)} ({100 * seen[k].coverage_2sigma:.0f} % within "
+                    f"±2σ)" for k in ("Cl_p", "Cl_da", "Cn_beta") if k in seen)
+        + (". Cn_r: not reported." if "Cn_r" not in seen else f". Cn_r: {_pct(seen['Cn_r'].median_rel_equivalent)}.")
+        + " Cl_beta's bias in the aileron 3-2-1-1 windows (both 3-2-1-1 scenarios) is not explained yet.",
         "",
         "### Other known limits",
         "",

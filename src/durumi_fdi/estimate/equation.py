@@ -1,0 +1,128 @@
+"""Solve one equation of a model over one window, with the covariance terms the data call for.
+
+:func:`solve_equation` runs the real-part least squares of :mod:`.lsq` on one equation (dependent variable,
+regressor and nuisance columns at the used frequencies) and makes its covariance honest about three things
+the plain residual does not show:
+
+* the sensor noise of the two end samples in a derivative's boundary term (:mod:`.lsq`);
+* the timing of a stepped input's edges inside their sample interval (:mod:`.timing`): the coefficients'
+  response ``S`` to one displacement of the edges, added as ``S S^T``;
+* **model error**, by a band-consistency check: the equation is fitted once on the lower and once on the
+  upper half of the used frequencies. If the model holds, the two estimates differ only by noise, and
+  ``chi2 = d^T V^-1 d`` (``d`` the difference of the coefficients, ``V`` the sum of the halves' residual
+  covariances plus the timing term's effect on ``d``) is chi-square with ``k`` degrees of freedom. When it
+  exceeds the ``1 - consistency_alpha`` quantile, the residual part of the full-band covariance is multiplied
+  by ``chi2 / k`` (the Birge ratio), so the standard errors cover the disagreement the model's error
+  produces. Process noise that the states respond to (turbulence, the rotary gusts the gyros cannot tell
+  from the aircraft's own rates) biases equation error differently in the two halves: on the JSBSim
+  validation flights in light turbulence the pitch equation's halves disagree at ``chi2/k ~ 15``, on the
+  linear fixture with its coloured moment disturbance at ``~6`` (``tests/estimate/test_consistency.py``).
+  With a right model (the project's simulator) the check fires in the share of windows the test level
+  allows and leaves the coverage as it was. It cannot see a model error that biases both halves alike (a
+  table's curvature over the manoeuvre's amplitude), so it is a floor under the standard error, not a
+  guarantee.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.stats import chi2 as chi2_dist
+
+from durumi_fdi.estimate import lsq
+from durumi_fdi.estimate.timing import timing_modes
+
+
+@dataclass(frozen=True)
+class Band:
+    """The used frequencies, the leakage kernels over them and over each half (for the consistency check)."""
+
+    freqs_hz: np.ndarray
+    leak: lsq.LeakageModel | None
+    halves: tuple[tuple[np.ndarray, lsq.LeakageModel | None], ...]
+
+    @classmethod
+    def build(cls, fu: np.ndarray, n_samples: int, dt: float, smooth_bins: int | None, rule: str,
+              coloured: bool) -> Band:
+        leak = lsq.leakage_model(fu, n_samples, dt, smooth_bins, rule) if coloured else None
+        m = len(fu)
+        halves = []
+        for rows in (np.arange(m // 2), np.arange(m // 2, m)):
+            sub = lsq.leakage_model(fu[rows], n_samples, dt, smooth_bins, rule) if coloured else None
+            halves.append((rows, sub))
+        return cls(fu, leak, tuple(halves))
+
+
+@dataclass(frozen=True)
+class Equation:
+    """One equation ready to solve.
+
+    ``A`` holds the ``k`` coefficient columns then the nuisance columns; ``controls`` maps a coefficient
+    column to the step parts of its input (:func:`~durumi_fdi.estimate.timing.step_jumps`, already scaled
+    like the column), for the timing term.
+    """
+
+    name: str
+    coefficients: tuple[str, ...]
+    A: np.ndarray
+    Y: np.ndarray
+    noise_power: np.ndarray | None  # per column, summed over all used frequencies
+    boundary: tuple[np.ndarray, float] | None
+    controls: dict[int, np.ndarray]
+
+    @property
+    def k(self) -> int:
+        return len(self.coefficients)
+
+
+@dataclass(frozen=True)
+class EquationResult:
+    result: lsq.LsqResult
+    consistency: float  # chi2 / k of the band halves (nan when not evaluated)
+    inflation: float  # factor applied to the covariance (1 = none)
+
+
+def solve_equation(eq: Equation, band: Band, dt: float, timing_sigma_s: float,
+                   consistency_alpha: float) -> EquationResult:
+    """Fit ``eq`` over ``band`` with the timing and model-error terms (see module doc).
+
+    The covariance is ``cov_residual * inflation + S S^T``: the residual-based sandwich of :mod:`.lsq`, widened
+    by the band-consistency factor, plus the known error of the input timing, ``S`` the coefficients' response
+    to the shared edge displacement of each input (one column per input, :mod:`.timing`).
+    """
+    all_rows = np.arange(len(band.freqs_hz))
+    res, S = _fit(eq, band.freqs_hz, band.leak, all_rows, dt, timing_sigma_s)
+    ratio, factor = float("nan"), 1.0
+    if consistency_alpha > 0 and band.leak is not None and all(len(r) >= eq.A.shape[1] + 3 for r, _ in band.halves):
+        (r_lo, l_lo), (r_hi, l_hi) = band.halves
+        lo, s_lo = _fit(eq, band.freqs_hz, l_lo, r_lo, dt, timing_sigma_s)
+        hi, s_hi = _fit(eq, band.freqs_hz, l_hi, r_hi, dt, timing_sigma_s)
+        k = eq.k
+        d = (hi.theta - lo.theta)[:k]
+        ds = (s_hi - s_lo)[:k]  # one displacement moves both halves: its effect on d is the difference
+        V = (lo.cov + hi.cov)[:k, :k] + ds @ ds.T
+        c2 = float(d @ np.linalg.pinv(V) @ d)
+        ratio = c2 / k
+        if c2 > chi2_dist.ppf(1.0 - consistency_alpha, k):
+            factor = ratio
+    if factor != 1.0 or S.shape[1]:
+        res = replace(res, cov=res.cov * factor + S @ S.T)
+    return EquationResult(res, ratio, factor)
+
+
+def _fit(eq: Equation, fu: np.ndarray, leak: lsq.LeakageModel | None, rows: np.ndarray, dt: float,
+         timing_sigma_s: float) -> tuple[lsq.LsqResult, np.ndarray]:
+    """The fit over ``rows`` and ``S`` (``(p, r)``): the response of its coefficients to a displacement of
+    ``timing_sigma_s`` of each stepped input's edges (``Delta theta = [Re(A* A)]^-1 Re(A* G) delta``)."""
+    A, Y = eq.A[rows], eq.Y[rows]
+    npow = None if eq.noise_power is None else eq.noise_power * (len(rows) / len(fu))
+    bnd = None if eq.boundary is None else (eq.boundary[0][rows], eq.boundary[1])
+    res = lsq.solve(A, Y, leak, fu[rows], npow, bnd)
+    cols = [res.theta[c] * timing_modes(j, dt, fu[rows], timing_sigma_s)[:, 0] for c, j in eq.controls.items()
+            if timing_sigma_s > 0 and np.any(j)]
+    if not cols:
+        return res, np.zeros((A.shape[1], 0))
+    G = np.column_stack(cols)
+    S = np.linalg.lstsq(np.vstack([A.real, A.imag]), np.vstack([G.real, G.imag]), rcond=None)[0]
+    return res, S
