@@ -37,8 +37,8 @@ clean:
 ## The shipped default reference library of the simulated DURUMI-II (training seeds 101, 102).
 REF_WORK ?= out/reference-build
 reference: $(STAMP)
-	$(BIN)/durumi-fdi simulate --campaign table1 -n 4 --seed 101 --out $(REF_WORK)/sim --jobs 2
-	$(BIN)/durumi-fdi simulate --campaign table1 -n 16 --seed 102 --conditions normal --out $(REF_WORK)/sim_n --jobs 2
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 8 --seed 101 --out $(REF_WORK)/sim --jobs 2
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 40 --seed 102 --conditions normal --out $(REF_WORK)/sim_n --jobs 2
 	$(BIN)/durumi-fdi batch $(REF_WORK)/sim $(REF_WORK)/sim_n -o $(REF_WORK)/est --aircraft durumi2 \
 		--stages segment,estimate --workers 2
 	$(BIN)/durumi-fdi reference build $(REF_WORK)/est --aircraft durumi2 --out pipeline/reference/durumi2_reference.json

@@ -48,7 +48,7 @@ def run_demo(out: str | Path, *, flights_train: int = 3, flights_test: int = 1, 
     say("[3/5] building the reference library (membership functions, trims, trim table)")
     t = time.perf_counter()
     ref_path = out / "reference.json"
-    train_mcaps = sorted(train_out.glob("*.mcap"))
+    train_mcaps = sorted(train_out.rglob("*.mcap"))
     reference_from_files(train_mcaps, aircraft=aircraft, out=ref_path)
     timings["reference"] = time.perf_counter() - t
 
@@ -61,7 +61,7 @@ def run_demo(out: str | Path, *, flights_train: int = 3, flights_test: int = 1, 
 
     say("[5/5] evaluating against the ground truth, beside the baselines")
     t = time.perf_counter()
-    result = evaluate_files(sorted(test_out.glob("*.mcap")), reference=ref_path, report_dir=out / "report")
+    result = evaluate_files(sorted(test_out.rglob("*.mcap")), reference=ref_path, report_dir=out / "report")
     timings["evaluate"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return {

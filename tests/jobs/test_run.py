@@ -53,3 +53,23 @@ def test_inspect_lists_channels_and_provenance(tmp_path):
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
     assert d["channels"]["/imu"]["messages"] == 300 and "provenance/run" in d["metadata"]
+
+
+def test_a_rebuilt_reference_makes_the_result_out_of_date(tmp_path):
+    log = _log(tmp_path / "f.csv")
+    ref = tmp_path / "ref.json"
+    ref.write_text("{}")
+    first = run_log(log, tmp_path / "out", reference=str(ref), stages=[])
+    assert first["status"] == "ok", first
+    assert run_log(log, tmp_path / "out", reference=str(ref), stages=[])["status"] == "skipped"
+    ref.write_text('{"rebuilt": true}')
+    assert run_log(log, tmp_path / "out", reference=str(ref), stages=[])["status"] == "ok"
+
+
+def test_folders_of_results_are_expanded_recursively(tmp_path):
+    from durumi_fdi.cli.reference import expand_inputs
+
+    (tmp_path / "a" / "sub").mkdir(parents=True)
+    for p in ("a/x.mcap", "a/sub/y.mcap", "a/notes.txt"):
+        (tmp_path / p).write_bytes(b"")
+    assert [p.name for p in expand_inputs((tmp_path / "a",))] == ["y.mcap", "x.mcap"]

@@ -12,10 +12,10 @@ from durumi_fdi.cli.app import emit, handle_errors, json_option, main
 
 
 def expand_inputs(paths: tuple[Path, ...]) -> list[Path]:
-    """Files as given; a folder stands for the ``*.mcap`` files in it (sorted)."""
+    """Files as given; a folder stands for the ``*.mcap`` files below it (recursively, sorted)."""
     out: list[Path] = []
     for p in paths:
-        out += sorted(p.glob("*.mcap")) if p.is_dir() else [p]
+        out += sorted(p.rglob("*.mcap")) if p.is_dir() else [p]
     return out
 
 

@@ -96,7 +96,8 @@ def run_log(log: str | Path, out_dir: str | Path, *, aircraft: str | None = None
         specs = available_stages(stages)
         params = {"aircraft": aircraft, "reference": reference, "format": fmt, "stages": stages,
                   "graph": [s.name for s in specs], "stage_params": {s.name: load_params(s) for s in specs}}
-        inputs = input_files(log)
+        # the reference library is an input too: a rebuilt reference makes the detect results out of date
+        inputs = input_files(log) + ([Path(reference)] if reference and Path(reference).is_file() else [])
         if not force and out.exists() and _up_to_date(out, params, inputs):
             flight = read_flight(out, topics=[names.FDI_DECISION], attachments=False)
             return {**summary, "status": "skipped", **_result_fields(flight)}
