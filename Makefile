@@ -43,10 +43,10 @@ reference: $(STAMP)
 		--stages segment,estimate --workers 2
 	$(BIN)/durumi-fdi reference build $(REF_WORK)/est --aircraft durumi2 --out pipeline/reference/durumi2_reference.json
 
-## Held-out evaluation (seeds never used for the reference): 8 flights per condition + 100 normal flights.
+## Held-out evaluation (seeds never used for the reference): 20 flights per condition + 100 normal flights.
 HELDOUT ?= out/heldout
 heldout: $(STAMP)
-	$(BIN)/durumi-fdi simulate --campaign table1 -n 8 --seed 201 --out $(HELDOUT)/sim --jobs 2
+	$(BIN)/durumi-fdi simulate --campaign table1 -n 20 --seed 201 --out $(HELDOUT)/sim --jobs 2
 	$(BIN)/durumi-fdi simulate --campaign table1 -n 100 --seed 202 --conditions normal --out $(HELDOUT)/sim_n --jobs 2
 	$(BIN)/durumi-fdi batch $(HELDOUT)/sim $(HELDOUT)/sim_n -o $(HELDOUT)/results --aircraft durumi2 \
 		--reference pipeline/reference/durumi2_reference.json --workers 2
