@@ -15,6 +15,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, TextIO
 
+from durumi_fdi.jsonout import dumps
 from durumi_fdi.mcapio import atomic_write_text
 
 JOURNAL_NAME = "batch.jsonl"
@@ -41,7 +42,7 @@ class Journal:
     def write(self, record: dict[str, Any]) -> dict[str, Any]:
         """Append ``record`` (tagged with the run id and finish time) as one line, flushed to disk."""
         line = {"run_id": self.run_id, "finished_utc": utc_now(), **record}
-        self._f.write(json.dumps(line, default=_jsonable, separators=(",", ":")) + "\n")
+        self._f.write(dumps(line, separators=(",", ":")) + "\n")
         self._f.flush()
         os.fsync(self._f.fileno())
         return line
@@ -105,12 +106,5 @@ def summarize(records: Iterable[dict[str, Any]], **info: Any) -> dict[str, Any]:
 
 def write_summary(path: str | Path, summary: dict[str, Any]) -> None:
     """Write the summary atomically as indented JSON."""
-    atomic_write_text(path, json.dumps(summary, indent=2, default=_jsonable) + "\n")
+    atomic_write_text(path, dumps(summary, indent=2) + "\n")
 
-
-def _jsonable(obj: Any) -> Any:
-    if hasattr(obj, "item"):
-        return obj.item()
-    if hasattr(obj, "__fspath__"):
-        return str(obj)
-    return str(obj)

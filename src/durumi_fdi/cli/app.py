@@ -8,7 +8,6 @@ line ``durumi-fdi: error: <file>: <place>: <problem>`` on stderr and its ``exit_
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
 from functools import wraps
@@ -18,6 +17,7 @@ import click
 
 from durumi_fdi import __version__
 from durumi_fdi.errors import DurumiError
+from durumi_fdi.jsonout import dumps
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -36,21 +36,10 @@ json_option = click.option("--json", "as_json", is_flag=True, help="Print the re
 def emit(result: Any, as_json: bool, human: Callable[[Any], str] | None = None) -> None:
     """Print ``result`` as JSON (stdout) or as human text (stdout) from ``human(result)``."""
     if as_json:
-        click.echo(json.dumps(result, indent=2, default=_jsonable))
+        click.echo(dumps(result, indent=2))
     elif human is not None:
         click.echo(human(result))
 
-
-def _jsonable(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if hasattr(obj, "__fspath__"):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
