@@ -85,6 +85,7 @@ def log_flight(flight: Flight, rec: rr.RecordingStream, reference: Any = None, *
     ref = refviews.load(reference)
     if send_blueprint:
         rec.send_blueprint(default_blueprint(review_content(flight, ref)), make_active=True, make_default=True)
+        rec.flush()  # before the data, so the file holds the blueprint first
     return _log(flight, rec, ref, name)
 
 
@@ -153,6 +154,7 @@ def _log_all(flights: Sequence[tuple[str, Flight]], reference: Any,
             open_sink(i, rec)
             recs.append(rec)
             rec.send_blueprint(blueprint, make_active=True, make_default=True)
+            rec.flush()  # the blueprint goes out first: a viewer loading the file ignores a late one
             reviews.append(log_flight(flight, rec, ref, name=name, send_blueprint=False))
             rec.flush()
     except BaseException:
