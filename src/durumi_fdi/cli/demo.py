@@ -34,8 +34,10 @@ def table(summary: dict) -> str:
     sim = ev["methods"].get("similarity", {})
     if sim.get("flights"):
         rows.append("")
-        rows.append(f"flights evaluated: {sim['flights']} (a small campaign: one missed flight is 4 points; "
-                    "the held-out evaluation at 20 flights per condition is `make heldout`, docs/results.md)")
+        per_flight = 100.0 / max(1, sim.get("fault_flights") or 1)
+        rows.append(f"flights evaluated: {sim['flights']} (a small campaign: one fault flight is {per_flight:.1f} "
+                    "points of detection; the held-out evaluation at 20 flights per condition is `make heldout`, "
+                    "docs/results.md)")
     rows += ["", f"reference: {summary['reference']}", f"report:    {summary['report']}",
              "timings:   " + ", ".join(f"{k} {v:.0f} s" for k, v in summary["timings_s"].items())]
     return "\n".join(rows)
