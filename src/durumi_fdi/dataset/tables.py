@@ -30,9 +30,8 @@ import numpy as np
 import polars as pl
 
 from durumi_fdi import names
-from durumi_fdi.errors import SchemaError
 from durumi_fdi.flight import Channel, Flight
-from durumi_fdi.mcapio.msgdef import load_msg
+from durumi_fdi.mcapio.msgdef import channel_units, time_field_ns
 
 #: Result channels of a window, in column order, with their column prefix.
 RESULT_PREFIXES: dict[str, str] = {
@@ -62,14 +61,6 @@ def slug(topic: str) -> str:
     return re.sub(r"[^0-9a-zA-Z]+", "_", topic).strip("_").lower()
 
 
-def schema_units(ch: Channel) -> dict[str, str]:
-    """Field -> unit from the channel's message schema (empty when this install lacks the schema)."""
-    try:
-        return load_msg(ch.type_name).units()
-    except SchemaError:
-        return {}
-
-
 def column_values(values: np.ndarray) -> dict[str, pl.Series]:
     """One typed column per field (a 2-D field becomes ``_0``, ``_1``, ... columns)."""
     v = np.asarray(values)
@@ -93,21 +84,10 @@ def channel_frame(ch: Channel, prefix: str = "", skip: frozenset[str] = frozense
     return pl.DataFrame(cols)
 
 
-def _time_field(ch: Channel, candidates: tuple[str, ...], units: dict[str, str]) -> np.ndarray | None:
-    for name in candidates:
-        if name in ch.fields:
-            v = np.asarray(ch.fields[name])
-            if units.get(name) == "s" or (v.dtype.kind == "f" and not name.endswith("_ns")):
-                return np.round(v.astype(np.float64) * 1e9).astype(np.int64)
-            return v.astype(np.int64)
-    return None
-
-
 def window_bounds(ch: Channel) -> tuple[np.ndarray, np.ndarray | None]:
     """Start and end [ns] of each message (start = log time when there is no start field)."""
-    units = schema_units(ch)
-    start = _time_field(ch, START_FIELDS, units)
-    end = _time_field(ch, END_FIELDS, units)
+    start = time_field_ns(ch, START_FIELDS)
+    end = time_field_ns(ch, END_FIELDS)
     return (ch.time_ns.astype(np.int64) if start is None else start), end
 
 
@@ -197,7 +177,7 @@ def windows_table(flight: Flight, flight_id: str) -> tuple[pl.DataFrame, dict[st
         if not flight.has(topic) or not len(flight.channel(topic)):
             continue
         ch = flight.channel(topic)
-        units.update({prefix + k: u for k, u in schema_units(ch).items() if u})
+        units.update({prefix + k: u for k, u in channel_units(ch).items() if u})
         rows = channel_frame(ch, prefix, skip=KEY_FIELDS).drop("log_time_ns")
         which = np.arange(len(ch)) if topic == base_topic else assign_windows(ch, w_start, w_end)
         rows = rows.with_columns(_window=pl.Series(which, dtype=pl.Int64))
@@ -225,7 +205,7 @@ def _flight_level_results(flight: Flight, units: dict[str, str]) -> dict[str, An
     if not flight.has(names.FDI_DECISION) or not len(flight.channel(names.FDI_DECISION)):
         return {}
     ch = flight.channel(names.FDI_DECISION)
-    units.update({"decision_" + k: u for k, u in schema_units(ch).items() if u})
+    units.update({"decision_" + k: u for k, u in channel_units(ch).items() if u})
     return channel_frame(ch, "decision_", skip=KEY_FIELDS).drop("log_time_ns").row(-1, named=True)
 
 
@@ -248,7 +228,7 @@ def _labels_table(flight: Flight, w_start: np.ndarray, w_end: np.ndarray, units:
     if not flight.has(names.LABELS) or not len(flight.channel(names.LABELS)):
         return pl.DataFrame()
     lab = flight.channel(names.LABELS)
-    units.update({"label_" + k: u for k, u in schema_units(lab).items() if u})
+    units.update({"label_" + k: u for k, u in channel_units(lab).items() if u})
     idx = np.searchsorted(lab.time_ns, (w_start + w_end) // 2, side="right") - 1
     frame = channel_frame(lab, "label_").drop("log_time_ns")
     picked = frame[np.clip(idx, 0, None)]
@@ -263,7 +243,7 @@ def _truth_table(flight: Flight, w_start: np.ndarray, w_end: np.ndarray, units: 
     if not flight.has(names.TRUTH) or not len(flight.channel(names.TRUTH)):
         return pl.DataFrame()
     tr = flight.channel(names.TRUTH)
-    units.update({"truth_" + k: u for k, u in schema_units(tr).items() if u})
+    units.update({"truth_" + k: u for k, u in channel_units(tr).items() if u})
     cols: dict[str, pl.Series] = {}
     for name, v in tr.fields.items():
         v = np.asarray(v)
@@ -331,5 +311,5 @@ def signal_tables(flight: Flight) -> dict[str, tuple[pl.DataFrame, dict[str, str
             continue
         df = channel_frame(ch).rename({"log_time_ns": "time_ns"})
         df = df.insert_column(1, pl.Series("flight_time_s", (ch.time_ns - t0) * 1e-9, dtype=pl.Float64))
-        out[topic] = (df, {**{k: u for k, u in schema_units(ch).items() if u}, "time_ns": "ns", "flight_time_s": "s"})
+        out[topic] = (df, {**{k: u for k, u in channel_units(ch).items() if u}, "time_ns": "ns", "flight_time_s": "s"})
     return out

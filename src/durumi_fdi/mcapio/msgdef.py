@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from durumi_fdi.errors import SchemaError
+from durumi_fdi.flight import Channel
 from durumi_fdi.names import ros_type
 from durumi_fdi.resources import schemas_dir
 
@@ -119,6 +120,29 @@ def load_msg(type_name: str) -> MessageDef:
     if not path.exists():
         raise SchemaError(f"no message definition for {type_name}", path=path)
     return parse_msg(type_name, path.read_text(), str(path))
+
+
+def channel_units(channel: Channel) -> dict[str, str]:
+    """Field -> unit from the channel's message schema (empty when this install lacks the schema)."""
+    try:
+        return load_msg(channel.type_name).units()
+    except SchemaError:
+        return {}
+
+
+def time_field_ns(channel: Channel, candidates: tuple[str, ...]) -> np.ndarray | None:
+    """The first of ``candidates`` present in ``channel``, as log time [ns].
+
+    A field whose schema unit is ``s`` (or any float field not named ``*_ns``) is in seconds.
+    """
+    unit = channel_units(channel)
+    for name in candidates:
+        if name in channel.fields:
+            v = np.asarray(channel.fields[name])
+            if unit.get(name) == "s" or (v.dtype.kind == "f" and not name.endswith("_ns")):
+                return np.round(v.astype(np.float64) * 1e9).astype(np.int64)
+            return v.astype(np.int64)
+    return None
 
 
 def short_name(ros_name: str) -> str:

@@ -24,10 +24,9 @@ import numpy as np
 import rerun as rr
 
 from durumi_fdi import names
-from durumi_fdi.errors import SchemaError
 from durumi_fdi.estimate.types import EXCITATION, TRIM, Window
 from durumi_fdi.flight import Channel, Flight
-from durumi_fdi.mcapio.msgdef import load_msg
+from durumi_fdi.mcapio.msgdef import time_field_ns
 from durumi_fdi.review.paths import ESTIMATES, WINDOWS, join
 from durumi_fdi.review.timelines import as_float, is_text, send_scalars, send_text, time_columns
 
@@ -55,32 +54,12 @@ def display_name(field_name: str) -> str:
     return _DISPLAY.get(field_name, field_name)
 
 
-def units(channel: Channel) -> dict[str, str]:
-    """Field -> unit from the channel's schema (empty when the schema is unknown)."""
-    try:
-        return load_msg(channel.type_name).units()
-    except SchemaError:
-        return {}
-
-
-def _time_field_ns(channel: Channel, candidates: tuple[str, ...]) -> np.ndarray | None:
-    """The first of ``candidates`` present, as log time [ns] (seconds if the schema says ``s``)."""
-    unit = units(channel)
-    for name in candidates:
-        if name in channel.fields:
-            v = np.asarray(channel.fields[name])
-            if unit.get(name) == "s" or (v.dtype.kind == "f" and not name.endswith("_ns")):
-                return np.round(v.astype(np.float64) * 1e9).astype(np.int64)
-            return v.astype(np.int64)
-    return None
-
-
 # -- windows ---------------------------------------------------------------------------------------------
 
 def channel_windows(channel: Channel) -> list[Window]:
     """The windows of a ``/segments`` channel (message time = start when no start field exists)."""
-    start = _time_field_ns(channel, _START)
-    end = _time_field_ns(channel, _END)
+    start = time_field_ns(channel, _START)
+    end = time_field_ns(channel, _END)
     if start is None:
         start = channel.time_ns
     if end is None:
@@ -213,7 +192,7 @@ def log_window_estimates(rec: rr.RecordingStream, channel: Channel, start_ns: in
     out = EstimateViews()
     if len(channel) == 0:
         return out
-    end = _time_field_ns(channel, _END)
+    end = time_field_ns(channel, _END)
     t = channel.time_ns if end is None else end
     times = time_columns(t, start_ns)
     coefs = coefficient_fields(channel)
