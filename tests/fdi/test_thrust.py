@@ -18,6 +18,7 @@ from durumi_fdi.fdi.thrust import (
     THRUST_DEFICIT,
     HealthyPart,
     ThrustModel,
+    deficit_limit,
     fit_thrust_model,
     gumbel_limit,
     thrust_monitor,
@@ -187,3 +188,16 @@ def test_a_simulated_engine_failure_is_a_thrust_deficit_alarm_soon_after_onset(s
 def test_no_engine_alarm_on_a_simulated_stuck_surface_or_healthy_flight(sim, fault):
     for fl in (sim.fly([fault], seed=8), sim.fly(seed=9)):
         assert thrust_monitor(fl, sim.model).alarms == []
+
+
+def test_the_deficit_limit_is_never_closer_to_zero_than_min_drop(sim):
+    from durumi_fdi.fdi.monitor_params import ThrustParams
+
+    tight = dataclasses.replace(sim.model, drop_limit=-0.01)  # a model fitted on too uniform flights
+    p = ThrustParams()
+    assert deficit_limit(tight, p) == -p.min_drop
+    assert deficit_limit(dataclasses.replace(sim.model, drop_limit=-1.5), p) == -1.5
+    assert deficit_limit(dataclasses.replace(sim.model, drop_limit=None), p) is None
+    fl = sim.fly(seed=9)
+    assert thrust_monitor(fl, tight).drop_limit == -p.min_drop
+    assert all(a.limit == -p.min_drop for a in thrust_monitor(fl, tight).alarms)

@@ -33,7 +33,8 @@ class CommandParams:
 @dataclass(frozen=True)
 class ThrustParams:
     """Settings of the thrust monitor (:mod:`durumi_fdi.fdi.thrust`): ``idle_throttle`` [1], windows [s],
-    ``false_alarm_probability`` [1] per healthy flight, ``min_flights``."""
+    ``false_alarm_probability`` [1] per healthy flight, ``min_flights``, ``min_drop`` [m/s^2] the smallest
+    thrust deficit called an engine failure."""
 
     idle_throttle: float = 0.02
     cut_window_s: float = 0.7
@@ -44,6 +45,7 @@ class ThrustParams:
     rate_window_s: float = 1.0
     false_alarm_probability: float = 0.001
     min_flights: int = 4
+    min_drop: float = 0.098
 
     @classmethod
     def from_json(cls, d: Mapping) -> ThrustParams:

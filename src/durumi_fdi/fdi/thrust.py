@@ -11,7 +11,8 @@ on healthy data (:func:`fit_thrust_model`):
   ``residual_window_s`` and compared with the flight's own residual level over the ``baseline_window_s``
   that ends ``baseline_gap_s`` earlier (which removes a flight's accelerometer bias and mounting offset):
   ``drop = mean(r, short) - mean(r, baseline)`` [m/s^2]. An engine that stops giving thrust makes ``drop``
-  fall by about ``-T / m``; the alarm is ``drop < drop_limit``. The specific energy rate
+  fall by about ``-T / m``; the alarm is ``drop < drop_limit``, a limit never closer to 0 than
+  ``-min_drop`` (a deficit below 0.01 g is not an engine failure: :func:`deficit_limit`). The specific energy rate
   ``V dV/dt + g dh/dt`` [W/kg] (airspeed slope over ``rate_window_s``, climb rate from ``/position``) is
   computed beside it for review: the same quantity along the flight path, noisier (it is differentiated).
 * **Throttle cut** (how ALFA's engine failures were injected: the throttle servo output goes to idle
@@ -337,14 +338,15 @@ class ThrustAlarm:
 class ThrustMonitor:
     """Review series and alarms of the thrust monitor on one flight.
 
-    ``time_ns`` (the ``/imu`` times): ``residual``, ``drop`` [m/s^2], ``energy_rate`` [W/kg]; ``cut``: the
-    throttle evidence at the ``/controls`` times; ``cut_status`` why the throttle-cut evidence is or is not
-    used.
+    ``time_ns`` (the ``/imu`` times): ``residual``, ``drop`` [m/s^2], ``energy_rate`` [W/kg]; ``drop_limit``
+    [m/s^2] the limit the drop was judged by (None: not judged); ``cut``: the throttle evidence at the
+    ``/controls`` times; ``cut_status`` why the throttle-cut evidence is or is not used.
     """
 
     time_ns: np.ndarray
     residual: np.ndarray
     drop: np.ndarray
+    drop_limit: float | None
     energy_rate: np.ndarray
     cut: CutSeries
     cut_status: str
@@ -366,6 +368,12 @@ def _crossings(bad: np.ndarray, rearm: np.ndarray) -> list[int]:
     return out
 
 
+def deficit_limit(model: ThrustModel, params: ThrustParams) -> float | None:
+    """The thrust-deficit limit [m/s^2]: the model's healthy-data limit, never closer to 0 than
+    ``-params.min_drop`` (None when the model has no limit)."""
+    return None if model.drop_limit is None else min(model.drop_limit, -params.min_drop)
+
+
 def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | None = None) -> ThrustMonitor:
     """Series and engine alarms of ``flight`` under ``model`` (every value at t from data up to t); ``params``
     default to the settings the model was fitted with."""
@@ -374,8 +382,8 @@ def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | No
     r, _short, drop = drop_series(ts, model.coefficients, p)
     cs = cut_series(flight, p)
     alarms: list[ThrustAlarm] = []
-    if model.drop_limit is not None:
-        lim = model.drop_limit
+    lim = deficit_limit(model, p)
+    if lim is not None:
         with np.errstate(invalid="ignore"):
             bad, rearm = drop < lim, drop > 0.5 * lim
         for i in _crossings(bad, rearm):
@@ -402,7 +410,7 @@ def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | No
                 f"below {model.energy_limit:+.0f}); energy error {cs.energy_error[i]:+.0f} J/kg"),
                 t - int(p.cut_window_s * 1e9), float(cs.depth[i]), float(model.cut_limit)))
     alarms.sort(key=lambda a: a.time_ns)
-    return ThrustMonitor(ts.time_ns, r, drop, ts.energy_rate, cs, status, alarms)
+    return ThrustMonitor(ts.time_ns, r, drop, lim, ts.energy_rate, cs, status, alarms)
 
 
 # -- as a monitor of the detect stage ----------------------------------------------------------------------
@@ -506,7 +514,7 @@ def review_channel(mon: ThrustMonitor, model: ThrustModel) -> Channel:
 
     return Channel(REVIEW_TOPIC, "ThrustEvidence", ts, {
         "throttle": held(cut.throttle), "residual": mon.residual[idx], "drop": mon.drop[idx],
-        "drop_limit": lim(model.drop_limit), "energy_rate": mon.energy_rate[idx], "cut_depth": held(cut.depth),
+        "drop_limit": lim(mon.drop_limit), "energy_rate": mon.energy_rate[idx], "cut_depth": held(cut.depth),
         "cut_limit": lim(model.cut_limit), "energy_change": held(cut.energy_change)})
 
 
