@@ -131,4 +131,6 @@ def test_the_page_regenerates_small(tmp_path) -> None:
 
     page = tmp_path / "page.md"
     assert main(["--train", "2", "--heldout", "1", "--healthy", "1", "--no-c182", "--out", str(page)]) == 0
-    assert "What the issue asked for, measured" in page.read_text()
+    text = page.read_text()
+    assert "What the issue asked for, measured" in text
+    assert "--seed 3001" in text and text.count("| held-out flights |") == 2  # the J3Cub's, and its recheck

@@ -49,6 +49,19 @@ durumi-fdi evaluate $OUT/results --labels $OUT/flights/heldout/labels.csv --repo
 """
 
 
+#: The same reference on new held-out flights (another sensor-noise seed), after :data:`COMMANDS`.
+RECHECK = """\
+OUT=out/{key}
+python -m durumi_fdi.validation.jsbsim_campaign --model {model} --out $OUT/recheck/flights \\
+    --train 0 --heldout {heldout} --healthy {healthy} --seed {seed}
+durumi-fdi batch $OUT/recheck/flights/heldout --column-map docs/examples/jsbsim_{key}.toml \\
+    --aircraft pipeline/aircraft/{key}_jsbsim.toml --reference $OUT/ref.json -o $OUT/recheck/results
+durumi-fdi evaluate $OUT/recheck/results --labels $OUT/recheck/flights/heldout/labels.csv
+"""
+#: Its first seed: never flown before the rule it checks (``min_drop`` of the thrust monitor) was set.
+RECHECK_SEED = 3001
+
+
 #: Reading one log of the campaign by hand (after :data:`COMMANDS`).
 INSPECT = """\
 OUT=out/{key}
@@ -64,6 +77,20 @@ def inspect_commands(model: str) -> str:
 
 def commands(model: str, train: int = 10, heldout: int = 5, healthy: int = 10) -> str:
     return COMMANDS.format(model=model, key=model.lower(), train=train, heldout=heldout, healthy=healthy)
+
+
+def recheck_commands(model: str, heldout: int = 5, healthy: int = 10) -> str:
+    return RECHECK.format(model=model, key=model.lower(), heldout=heldout, healthy=healthy, seed=RECHECK_SEED)
+
+
+def recheck(out: Path, model: str, heldout: int = 5, healthy: int = 10) -> list[str]:
+    """Run :data:`RECHECK` in ``out`` (the page's ``$OUT``, after :data:`COMMANDS`); its detection table."""
+    from durumi_fdi.jobs.evaluate import evaluate_files
+
+    run_commands(recheck_commands(model, heldout, healthy), out)
+    ev = evaluate_files(sorted((out / "recheck" / "results").glob("*.mcap")), reference=out / "ref.json",
+                        labels=out / "recheck" / "flights" / "heldout" / "labels.csv")
+    return detection_lines(Analysis(model, ev))
 
 
 def run_commands(script: str, out_dir: Path, cwd: Path = REPO) -> str:
@@ -343,7 +370,7 @@ TEMPLATE = (REPO / "src" / "durumi_fdi" / "validation" / "newac_page.md")
 
 
 def write_page(j3: Analysis, c182: Analysis | None, out: Path, elapsed_s: float,
-               counts: tuple[int, int, int]) -> Path:
+               counts: tuple[int, int, int], recheck_j3: Sequence[str] = ()) -> Path:
     """Fill the page template (``newac_page.md``) with the figures and write ``out``."""
     from durumi_fdi.mcapio.atomic import atomic_write_text
 
@@ -353,6 +380,8 @@ def write_page(j3: Analysis, c182: Analysis | None, out: Path, elapsed_s: float,
     text = text.replace("{{COMMANDS_C182}}", commands("c182", *counts).rstrip())
     text = text.replace("{{INSPECT_J3CUB}}", inspect_commands("J3Cub").rstrip())
     text = text.replace("{{RESULTS_J3CUB}}", "\n".join(section(j3, "J3Cub: held-out flights")).rstrip())
+    text = text.replace("{{RECHECK_COMMANDS_J3CUB}}", recheck_commands("J3Cub", *counts[1:]).rstrip())
+    text = text.replace("{{RECHECK_J3CUB}}", "\n".join(recheck_j3) or "(not run)")
     text = text.replace("{{SPEED_TERM}}", "\n".join(j3.speed_term))
     text = text.replace("{{CSV_SAMPLE}}", j3.csv_sample)
     text = text.replace("{{J3CUB_NOISE_FREE}}", "\n".join(j3.noise_free))
@@ -378,14 +407,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         work = a.work or Path(tmp)
-        results = {}
+        results, rechecked = {}, []
         for model in ("J3Cub",) + (() if a.no_c182 else ("c182",)):
             out = work / model.lower()
             run_commands(commands(model, *counts), out)
             run_commands(inspect_commands(model), out)
             results[model] = analyse(out, model)
+            if model == "J3Cub":
+                rechecked = recheck(out, model, a.heldout, a.healthy)
             print(json.dumps({"model": model, "criteria": criteria(results[model])}, indent=1), file=sys.stderr)
-        page = write_page(results["J3Cub"], results.get("c182"), a.out, time.perf_counter() - t0, counts)
+        page = write_page(results["J3Cub"], results.get("c182"), a.out, time.perf_counter() - t0, counts,
+                          rechecked)
     print(page)
     return 0
 
