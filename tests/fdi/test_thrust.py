@@ -201,3 +201,47 @@ def test_the_deficit_limit_is_never_closer_to_zero_than_min_drop(sim):
     fl = sim.fly(seed=9)
     assert thrust_monitor(fl, tight).drop_limit == -p.min_drop
     assert all(a.limit == -p.min_drop for a in thrust_monitor(fl, tight).alarms)
+
+
+@pytest.fixture(scope="module")
+def card90(tmp_path_factory):
+    """90-s flights of a card (elevator input at 15 s, lateral at 50 s) and a model fitted on six in light air."""
+    ac = load_aircraft("durumi2")
+    exc = (Excitation(("elevator",), "multisine", 15.0, 10.0, (2.0,)),
+           Excitation(("aileron", "rudder"), "multisine", 50.0, 10.0, (3.0, 3.0)))
+    folder = tmp_path_factory.mktemp("card90")
+
+    def fly(faults=(), seed=0, turbulence="light"):
+        plan = FlightPlan(condition="x", duration=90.0, faults=tuple(faults), excitations=exc,
+                          turbulence=turbulence, sensors=SensorSpec(), gains=Gains(speed_priority=True))
+        f = simulate_flight(plan, ac, seed)
+        name = f"f{seed}_{turbulence}.csv"
+        return read_csv_log(write_csv_log(folder / name, f.time_s, f.columns, f.units, header=f.header))
+
+    return Sim(fly, fit_thrust_model([HealthyPart(f"h{i}", fly(seed=s)) for i, s in enumerate(range(100, 106))]))
+
+
+def test_in_rough_air_the_deficit_limit_widens_and_an_engine_failure_still_alarms(card90):
+    """The model was fitted in light air; moderate air scatters the residual more (fdi/thrust_air.py)."""
+    model = card90.model
+    assert model.air_base is not None and model.air_base > 0
+    calm = thrust_monitor(card90.fly(seed=21), model)
+    rough = thrust_monitor(card90.fly(seed=21, turbulence="moderate"), model)
+    assert np.median(calm.air_scale) < 1.2 < 1.5 < np.median(rough.air_scale)
+    assert calm.alarms == [] and rough.alarms == []
+    loss = card90.fly([Fault("engine", "engine_failure", loss_fraction=0.5, onset_s=70.0)], seed=21,
+                      turbulence="moderate")
+    first = thrust_monitor(loss, model).first_alarm()
+    assert first is not None and first.kind == THRUST_DEFICIT and 70 * S <= first.time_ns < 72 * S
+    assert "rough air" in first.detail and first.limit < deficit_limit(model, model.params)
+
+
+def test_a_model_stored_without_the_short_means_judges_without_the_rough_air_rule(card90):
+    from durumi_fdi.fdi.thrust import fit_from_data, training_data
+
+    data = [training_data(card90.fly(seed=s), np.iinfo(np.int64).max) for s in range(100, 104)]
+    old = [{k: v for k, v in d.items() if k not in ("s", "s_t", "d_t")} for d in data]
+    assert fit_from_data(data).air_base is not None and fit_from_data(old).air_base is None
+    rough = thrust_monitor(card90.fly(seed=21, turbulence="moderate"), fit_from_data(old))
+    assert np.all(rough.air_scale == 1.0)
+

@@ -34,7 +34,8 @@ class CommandParams:
 class ThrustParams:
     """Settings of the thrust monitor (:mod:`durumi_fdi.fdi.thrust`): ``idle_throttle`` [1], windows [s],
     ``false_alarm_probability`` [1] per healthy flight, ``min_flights``, ``min_drop`` [m/s^2] the smallest
-    thrust deficit called an engine failure."""
+    thrust deficit called an engine failure, ``air_scaling`` and ``air_max_scale`` [1] the rough-air widening
+    (:mod:`durumi_fdi.fdi.thrust_air`)."""
 
     idle_throttle: float = 0.02
     cut_window_s: float = 0.7
@@ -46,6 +47,8 @@ class ThrustParams:
     false_alarm_probability: float = 0.001
     min_flights: int = 4
     min_drop: float = 0.098
+    air_scaling: bool = True
+    air_max_scale: float = 3.0
 
     @classmethod
     def from_json(cls, d: Mapping) -> ThrustParams:

@@ -12,7 +12,8 @@ on healthy data (:func:`fit_thrust_model`):
   that ends ``baseline_gap_s`` earlier (which removes a flight's accelerometer bias and mounting offset):
   ``drop = mean(r, short) - mean(r, baseline)`` [m/s^2]. An engine that stops giving thrust makes ``drop``
   fall by about ``-T / m``; the alarm is ``drop < drop_limit``, a limit never closer to 0 than
-  ``-min_drop`` (a deficit below 0.01 g is not an engine failure: :func:`deficit_limit`). The specific energy rate
+  ``-min_drop`` (a deficit below 0.01 g is not an engine failure: :func:`deficit_limit`), and widened in
+  rough air by the flight's own scatter of the residual (:mod:`durumi_fdi.fdi.thrust_air`). The specific energy rate
   ``V dV/dt + g dh/dt`` [W/kg] (airspeed slope over ``rate_window_s``, climb rate from ``/position``) is
   computed beside it for review: the same quantity along the flight path, noisier (it is differentiated).
 * **Throttle cut** (how ALFA's engine failures were injected: the throttle servo output goes to idle
@@ -43,12 +44,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from durumi_fdi import names
 from durumi_fdi.errors import ConfigError, StageError
+from durumi_fdi.fdi import thrust_air
 from durumi_fdi.fdi.monitor_params import ThrustParams
 from durumi_fdi.flight import Channel, Flight
 from durumi_fdi.model.atmosphere import G0, RHO0
@@ -197,9 +199,9 @@ class ThrustModel:
 
     ``coefficients`` of :data:`REGRESSORS` (``a_x = x' beta``); ``residual_std`` [m/s^2] of the healthy fit;
     ``drop_limit`` [m/s^2] (negative), ``cut_limit`` [1] (on the cut depth), ``energy_limit`` [J/kg]
-    (negative): the alarm
-    limits, None when the healthy data could not give one; ``extremes``: the per-flight extremes each limit
-    was fitted to; ``flights``: the healthy flights used.
+    (negative): the alarm limits, None when the healthy data could not give one; ``extremes``: the
+    per-flight extremes each limit was fitted to; ``flights``: the healthy flights used; ``air_base``
+    [m/s^2]: the healthy flights' air level (:mod:`.thrust_air`; None: fitted without it, no scaling).
     """
 
     coefficients: list[float]
@@ -211,6 +213,7 @@ class ThrustModel:
     extremes: dict[str, list[float]] = field(default_factory=dict)
     flights: list[str] = field(default_factory=list)
     n_samples: int = 0
+    air_base: float | None = None
 
     def to_json(self) -> dict:
         """Plain JSON (no NaN: missing limits are null)."""
@@ -219,7 +222,7 @@ class ThrustModel:
                 "drop_limit": self.drop_limit, "cut_limit": self.cut_limit, "energy_limit": self.energy_limit,
                 "params": asdict(self.params),
                 "extremes": {k: [float(v) for v in vs] for k, vs in self.extremes.items()},
-                "flights": list(self.flights), "n_samples": int(self.n_samples)}
+                "flights": list(self.flights), "n_samples": int(self.n_samples), "air_base": self.air_base}
 
     @classmethod
     def from_json(cls, d: Mapping) -> ThrustModel:
@@ -232,7 +235,7 @@ class ThrustModel:
         return cls([float(c) for c in d["coefficients"]], float(d["residual_std"]), opt("drop_limit"),
                    opt("cut_limit"), opt("energy_limit"), ThrustParams.from_json(d.get("params", {})),
                    {k: [float(v) for v in vs] for k, vs in d.get("extremes", {}).items()},
-                   [str(f) for f in d.get("flights", [])], int(d.get("n_samples", 0)))
+                   [str(f) for f in d.get("flights", [])], int(d.get("n_samples", 0)), opt("air_base"))
 
 
 @dataclass(frozen=True)
@@ -269,7 +272,8 @@ def drop_series(ts: ThrustSeries, coefficients: Sequence[float], params: ThrustP
 
 
 def fit_thrust_model(parts: Sequence[HealthyPart], params: ThrustParams | None = None) -> ThrustModel:
-    """Fit the normal model on the healthy parts of flights (see the module docstring for the limits).
+    """Fit the normal model on the healthy parts of flights (:func:`training_data` of each, then
+    :func:`fit_from_data`; the limits of the module doc).
 
     Raises
     ------
@@ -277,45 +281,13 @@ def fit_thrust_model(parts: Sequence[HealthyPart], params: ThrustParams | None =
         With fewer than ``params.min_flights`` healthy parts holding usable samples.
     """
     params = params or ThrustParams()
-    series, cuts, used = [], [], []
-    for p in parts:
-        ts = thrust_series(p.flight, params)
-        keep = ts.ok & (ts.time_ns <= (p.until_ns if p.until_ns is not None else ts.time_ns[-1]))
-        if keep.sum() < 10:
-            continue
-        series.append((ts, keep))
-        cuts.append((cut_series(p.flight, params), p.until_ns))
-        used.append(p.name)
-    if len(series) < params.min_flights:
+    end = np.iinfo(np.int64).max
+    data = [training_data(p.flight, end if p.until_ns is None else p.until_ns, params) for p in parts]
+    model = fit_from_data(data, params)
+    if model is None:
         raise StageError(f"the thrust model needs at least {params.min_flights} healthy flights with /imu, "
-                          f"/controls and /air_data; got {len(series)}")
-    xs = [ts.x[k] for ts, k in series]
-    ys = [ts.ax[k] for ts, k in series]
-    beta = _lstsq(xs, ys)
-    resid = np.concatenate(ys) - np.vstack(xs) @ beta
-    drops = []
-    for i, (ts, keep) in enumerate(series):  # each flight under a model fitted without it
-        b_i = _lstsq([x for j, x in enumerate(xs) if j != i], [y for j, y in enumerate(ys) if j != i])
-        d = drop_series(ts, b_i, params)[2][ts.time_ns <= ts.time_ns[keep][-1]]
-        if np.isfinite(d).any():
-            drops.append(-float(np.nanmin(d)))
-    falls, energy = [], []
-    for cs, until in cuts:
-        h = cs.complete & (cs.time_ns <= (until if until is not None else cs.time_ns[-1]))
-        if h.any():
-            falls.append(float(np.nanmax(cs.depth[h])))
-        e = cs.energy_change[h]
-        if np.isfinite(e).any():
-            energy.append(-float(np.nanmin(e)))
-    p_fa = params.false_alarm_probability
-
-    def limit(ext: list[float], sign: float) -> float | None:
-        return sign * gumbel_limit(ext, p_fa) if len(ext) >= params.min_flights else None
-
-    return ThrustModel([float(b) for b in beta], float(np.std(resid)), limit(drops, -1.0), limit(falls, 1.0),
-                       limit(energy, -1.0), params,
-                       {"drop": [-v for v in drops], "cut_depth": falls, "energy_change": [-v for v in energy]},
-                       used, int(sum(len(y) for y in ys)))
+                         f"/controls and /air_data; got {sum(1 for d in data if d and d.get('x'))}")
+    return replace(model, flights=[p.name for p, d in zip(parts, data, strict=True) if d and d.get("x")])
 
 
 # -- monitor ---------------------------------------------------------------------------------------------
@@ -339,14 +311,16 @@ class ThrustMonitor:
     """Review series and alarms of the thrust monitor on one flight.
 
     ``time_ns`` (the ``/imu`` times): ``residual``, ``drop`` [m/s^2], ``energy_rate`` [W/kg]; ``drop_limit``
-    [m/s^2] the limit the drop was judged by (None: not judged); ``cut``: the throttle evidence at the
-    ``/controls`` times; ``cut_status`` why the throttle-cut evidence is or is not used.
+    [m/s^2] the calm-air limit (None: not judged) and ``air_scale`` [1] its rough-air factor per sample (the
+    drop is judged against their product); ``cut``: the throttle evidence at the ``/controls`` times;
+    ``cut_status`` why the throttle-cut evidence is or is not used.
     """
 
     time_ns: np.ndarray
     residual: np.ndarray
     drop: np.ndarray
     drop_limit: float | None
+    air_scale: np.ndarray
     energy_rate: np.ndarray
     cut: CutSeries
     cut_status: str
@@ -379,19 +353,22 @@ def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | No
     default to the settings the model was fitted with."""
     p = params or model.params
     ts = thrust_series(flight, p)
-    r, _short, drop = drop_series(ts, model.coefficients, p)
+    r, short, drop = drop_series(ts, model.coefficients, p)
     cs = cut_series(flight, p)
     alarms: list[ThrustAlarm] = []
     lim = deficit_limit(model, p)
+    scale = thrust_air.air_scale(thrust_air.air_level(ts.time_ns, short, p), model.air_base, p)
     if lim is not None:
+        lim_t = lim * scale
         with np.errstate(invalid="ignore"):
-            bad, rearm = drop < lim, drop > 0.5 * lim
+            bad, rearm = drop < lim_t, drop > 0.5 * lim_t
         for i in _crossings(bad, rearm):
             t = int(ts.time_ns[i])
+            rough = f", widened x{scale[i]:.2f} for rough air" if scale[i] > 1.0 else ""
             alarms.append(ThrustAlarm(t, TARGET, THRUST_DEFICIT, (
-                f"thrust residual {drop[i]:+.2f} m/s^2 against the flight's own level (limit {lim:+.2f}) at "
-                f"throttle {ts.throttle[i]:.2f}, airspeed {ts.airspeed[i]:.1f} m/s"),
-                t - int(p.residual_window_s * 1e9), float(drop[i]), lim))
+                f"thrust residual {drop[i]:+.2f} m/s^2 against the flight's own level (limit {lim_t[i]:+.2f}"
+                f"{rough}) at throttle {ts.throttle[i]:.2f}, airspeed {ts.airspeed[i]:.1f} m/s"),
+                t - int(p.residual_window_s * 1e9), float(drop[i]), float(lim_t[i])))
     if not np.isfinite(cs.energy_change).any():
         status = "not used: no autopilot targets (/autopilot/targets) in the log"
     elif model.cut_limit is None or model.energy_limit is None:
@@ -410,7 +387,7 @@ def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | No
                 f"below {model.energy_limit:+.0f}); energy error {cs.energy_error[i]:+.0f} J/kg"),
                 t - int(p.cut_window_s * 1e9), float(cs.depth[i]), float(model.cut_limit)))
     alarms.sort(key=lambda a: a.time_ns)
-    return ThrustMonitor(ts.time_ns, r, drop, lim, ts.energy_rate, cs, status, alarms)
+    return ThrustMonitor(ts.time_ns, r, drop, lim, scale, ts.energy_rate, cs, status, alarms)
 
 
 # -- as a monitor of the detect stage ----------------------------------------------------------------------
@@ -418,6 +395,9 @@ def thrust_monitor(flight: Flight, model: ThrustModel, params: ThrustParams | No
 #: The thrust-deficit inputs a reference keeps per healthy flight are sampled at this rate [Hz]: the drop
 #: is a 2-s mean, so 5 Hz loses nothing of its minimum worth keeping, and a reference stays small.
 STORE_HZ = 5.0
+#: The short means the rough-air level is computed from are kept at this rate [Hz] (a 2-s mean: 1 Hz keeps
+#: its scatter over the 30-s baseline window).
+AIR_STORE_HZ = 1.0
 
 
 def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = None) -> dict:
@@ -425,8 +405,10 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
 
     ``drop`` is linear in the coefficients (``drop = d_ax - D_x beta``, the trailing means of ``a_x`` and of
     each regressor minus their baselines), so the flight keeps ``d_ax`` and ``D_x`` (at :data:`STORE_HZ`) to
-    be judged under any model fitted without it, the regressors and ``a_x`` themselves for the fit, and the
-    extremes of the model-free throttle-cut statistics. {} without the channels the monitor needs.
+    be judged under any model fitted without it, the regressors and ``a_x`` themselves for the fit, the
+    short means ``s`` of ``a_x`` and the regressors (at :data:`AIR_STORE_HZ`, for the rough-air level under any
+    model), the times ``s_t``, ``d_t`` [s] of those rows, and the extremes of the model-free throttle-cut
+    statistics. {} without the channels the monitor needs.
     """
     params = params or ThrustParams()
     if not all(flight.has(t) for t in (names.IMU, names.CONTROLS, names.AIR_DATA)):
@@ -441,31 +423,50 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     short = int(params.residual_window_s * 1e9)
     base_w, gap = int(params.baseline_window_s * 1e9), int(params.baseline_gap_s * 1e9)
     cols = np.column_stack([ts.ax, ts.x])
-    d = np.empty_like(cols)
+    d, sm = np.empty_like(cols), np.empty_like(cols)
     covered = None
     for j in range(cols.shape[1]):
         v = np.where(ts.ok, cols[:, j], np.nan)
-        s, _ = _trailing_mean(ts.time_ns, v, short)
+        sm[:, j], _ = _trailing_mean(ts.time_ns, v, short)
         b, cov = _trailing_mean(ts.time_ns, v, base_w, gap)
-        d[:, j] = s - b
+        d[:, j] = sm[:, j] - b
         covered = cov
     defined = keep & (covered >= params.min_baseline_s * 1e9) & np.all(np.isfinite(d), axis=1)
-    step = max(1, int(round(1.0 / (STORE_HZ * max(np.median(np.diff(ts.time_ns)) * 1e-9, 1e-6)))))
+    dt = max(float(np.median(np.diff(ts.time_ns))) * 1e-9, 1e-6) if len(ts.time_ns) > 1 else 1.0
+    step = max(1, int(round(1.0 / (STORE_HZ * dt))))
     fit_idx = np.flatnonzero(keep)[::step]
     drop_idx = np.flatnonzero(defined)[::step]
+    air_idx = np.flatnonzero(keep & np.all(np.isfinite(sm), axis=1))[::max(1, int(round(1.0 / (AIR_STORE_HZ * dt))))]
+
+    def secs(idx: np.ndarray) -> list[float]:
+        return np.round((ts.time_ns[idx] - ts.time_ns[0]) * 1e-9, 3).tolist()
+
     cs = cut_series(flight, params)
     h = cs.complete & (cs.time_ns <= until_ns)
     out = {"x": np.round(ts.x[fit_idx], 6).tolist(), "ax": np.round(ts.ax[fit_idx], 6).tolist(),
-           "d": np.round(d[drop_idx], 6).tolist(),
+           "d": np.round(d[drop_idx], 6).tolist(), "d_t": secs(drop_idx),
+           "s": np.round(sm[air_idx], 6).tolist(), "s_t": secs(air_idx),
            "cut_depth_max": float(np.nanmax(cs.depth[h])) if h.any() else None,
            "energy_change_min": float(np.nanmin(cs.energy_change[h])) if np.isfinite(cs.energy_change[h]).any()
            else None}
     return out
 
 
+def _air(d: Mapping, b: np.ndarray, params: ThrustParams) -> tuple[np.ndarray, np.ndarray] | None:
+    """A flight's rough-air level under coefficients ``b``: at its ``s`` rows, and held at its ``d`` rows
+    (None: data stored without the short means)."""
+    if not d.get("s") or "d_t" not in d:
+        return None
+    sm = np.asarray(d["s"], float)
+    t_s = np.round(np.asarray(d["s_t"], float) * 1e9).astype(np.int64)
+    level = thrust_air.air_level(t_s, sm[:, 0] - sm[:, 1:] @ b, params)
+    return level, _hold(t_s, level, np.round(np.asarray(d["d_t"], float) * 1e9).astype(np.int64))
+
+
 def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -> ThrustModel | None:
     """The normal model from the flights' training data (:func:`training_data`), with the limits of the
-    module doc (each flight's extreme under a model fitted without it); None with too few flights."""
+    module doc (each flight's extreme under a model fitted without it, its drops divided by their rough-air
+    scale); None with too few flights."""
     params = params or ThrustParams()
     data = [d for d in data if d and d.get("x")]
     if len(data) < params.min_flights:
@@ -474,13 +475,20 @@ def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -
     ys = [np.asarray(d["ax"], float) for d in data]
     beta = _lstsq(xs, ys)
     resid = np.concatenate(ys) - np.vstack(xs) @ beta
-    drops = []
+    judged = []  # (drops under the model without the flight, its air level at them)
+    airs: list[np.ndarray] = []
     for i, d in enumerate(data):
         if not d.get("d"):
             continue
         b_i = _lstsq([x for j, x in enumerate(xs) if j != i], [y for j, y in enumerate(ys) if j != i])
         m = np.asarray(d["d"], float)
-        drops.append(-float(np.min(m[:, 0] - m[:, 1:] @ b_i)))
+        air = _air(d, b_i, params)
+        judged.append((m[:, 0] - m[:, 1:] @ b_i, None if air is None else air[1]))
+        if air is not None:
+            airs.append(air[0])
+    base = thrust_air.air_base(airs) if airs and all(a is not None for _, a in judged) else None
+    drops = [-float(np.min(dr / thrust_air.air_scale(np.full(len(dr), np.nan) if a is None else a, base, params)))
+             for dr, a in judged]
     falls = [float(d["cut_depth_max"]) for d in data if d.get("cut_depth_max") is not None]
     energy = [-float(d["energy_change_min"]) for d in data if d.get("energy_change_min") is not None]
     p_fa = params.false_alarm_probability
@@ -491,7 +499,7 @@ def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -
     return ThrustModel([float(b) for b in beta], float(np.std(resid)), limit(drops, -1.0), limit(falls, 1.0),
                        limit(energy, -1.0), params,
                        {"drop": [-v for v in drops], "cut_depth": falls, "energy_change": [-v for v in energy]},
-                       [f"flight {i}" for i in range(len(data))], int(sum(len(y) for y in ys)))
+                       [f"flight {i}" for i in range(len(data))], int(sum(len(y) for y in ys)), base)
 
 
 REVIEW_HZ = 10.0
@@ -514,7 +522,8 @@ def review_channel(mon: ThrustMonitor, model: ThrustModel) -> Channel:
 
     return Channel(REVIEW_TOPIC, "ThrustEvidence", ts, {
         "throttle": held(cut.throttle), "residual": mon.residual[idx], "drop": mon.drop[idx],
-        "drop_limit": lim(mon.drop_limit), "energy_rate": mon.energy_rate[idx], "cut_depth": held(cut.depth),
+        "drop_limit": lim(mon.drop_limit) * mon.air_scale[idx], "energy_rate": mon.energy_rate[idx],
+        "cut_depth": held(cut.depth),
         "cut_limit": lim(model.cut_limit), "energy_change": held(cut.energy_change)})
 
 
