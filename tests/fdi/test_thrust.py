@@ -148,22 +148,32 @@ class Sim:
     model: ThrustModel
 
 
+def _flier(folder, starts: tuple[float, float], duration: float):
+    """``fly(faults, seed, turbulence)``: a simulated card flight (elevator input, then aileron + rudder, 10 s
+    each from ``starts``) as its CSV log read back."""
+    ac = load_aircraft("durumi2")
+    exc = (Excitation(("elevator",), "multisine", starts[0], 10.0, (2.0,)),
+           Excitation(("aileron", "rudder"), "multisine", starts[1], 10.0, (3.0, 3.0)))
+
+    def fly(faults=(), seed=0, turbulence="light"):
+        plan = FlightPlan(condition="x", duration=duration, faults=tuple(faults), excitations=exc,
+                          turbulence=turbulence, sensors=SensorSpec(), gains=Gains(speed_priority=True))
+        f = simulate_flight(plan, ac, seed)
+        name = f"f{seed}_{turbulence}.csv"
+        return read_csv_log(write_csv_log(folder / name, f.time_s, f.columns, f.units, header=f.header))
+
+    return fly
+
+
+def _sim(folder, starts: tuple[float, float], duration: float) -> Sim:
+    fly = _flier(folder, starts, duration)
+    return Sim(fly, fit_thrust_model([HealthyPart(f"h{s}", fly(seed=s)) for s in range(100, 106)]))
+
+
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
-    """Simulated flights as their CSV logs read back, and a model fitted on six healthy ones."""
-    ac = load_aircraft("durumi2")
-    exc = (Excitation(("elevator",), "multisine", 5.0, 10.0, (2.0,)),
-           Excitation(("aileron", "rudder"), "multisine", 17.0, 10.0, (3.0, 3.0)))
-    folder = tmp_path_factory.mktemp("sim")
-
-    def fly(faults=(), seed=0, duration=50.0):
-        plan = FlightPlan(condition="x", duration=duration, faults=tuple(faults), excitations=exc,
-                          turbulence="light", sensors=SensorSpec(), gains=Gains(speed_priority=True))
-        f = simulate_flight(plan, ac, seed)
-        return read_csv_log(write_csv_log(folder / f"f{seed}.csv", f.time_s, f.columns, f.units, header=f.header))
-
-    healthy = [fly(seed=s) for s in range(100, 106)]
-    return Sim(fly, fit_thrust_model([HealthyPart(f"h{i}", f) for i, f in enumerate(healthy)]))
+    """50-s simulated flights, and a model fitted on six healthy ones."""
+    return _sim(tmp_path_factory.mktemp("sim"), (5.0, 17.0), 50.0)
 
 
 @pytest.mark.parametrize("loss", [1.0, 0.5])
@@ -206,19 +216,7 @@ def test_the_deficit_limit_is_never_closer_to_zero_than_min_drop(sim):
 @pytest.fixture(scope="module")
 def card90(tmp_path_factory):
     """90-s flights of a card (elevator input at 15 s, lateral at 50 s) and a model fitted on six in light air."""
-    ac = load_aircraft("durumi2")
-    exc = (Excitation(("elevator",), "multisine", 15.0, 10.0, (2.0,)),
-           Excitation(("aileron", "rudder"), "multisine", 50.0, 10.0, (3.0, 3.0)))
-    folder = tmp_path_factory.mktemp("card90")
-
-    def fly(faults=(), seed=0, turbulence="light"):
-        plan = FlightPlan(condition="x", duration=90.0, faults=tuple(faults), excitations=exc,
-                          turbulence=turbulence, sensors=SensorSpec(), gains=Gains(speed_priority=True))
-        f = simulate_flight(plan, ac, seed)
-        name = f"f{seed}_{turbulence}.csv"
-        return read_csv_log(write_csv_log(folder / name, f.time_s, f.columns, f.units, header=f.header))
-
-    return Sim(fly, fit_thrust_model([HealthyPart(f"h{i}", fly(seed=s)) for i, s in enumerate(range(100, 106))]))
+    return _sim(tmp_path_factory.mktemp("card90"), (15.0, 50.0), 90.0)
 
 
 def test_in_rough_air_the_deficit_limit_widens_and_an_engine_failure_still_alarms(card90):
