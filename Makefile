@@ -84,12 +84,13 @@ alfa: $(STAMP)
 ## no reference is built from; seed $(OOD_SEED), 5 flights per fault condition, 10 per healthy one) against the shipped
 ## reference; the moderate-turbulence flights alone in $(OOD)/evaluation_moderate.json.
 OOD ?= out/ood
-# 601 reports. 301 was the development seed (looked at while the decision was being built); 401 reported until
+# 701 reports. 301 was the development seed (looked at while the decision was being built); 401 reported until
 # the response monitor joined the simulated reference, when its moderate-turbulence false alarms (5 of 40) led
 # to the rough-air rule of fdi/response/gust.py; 501 reported until its two false engine alarms in moderate air
-# (isolation 96.9 %) led to the thrust monitor's rough-air rule (fdi/thrust_air.py, developed on 301): since
-# then 401 and 501 have been looked at too, and are not the report.
-OOD_SEED ?= 601
+# (isolation 96.9 %) led to the thrust monitor's rough-air rule (fdi/thrust_air.py, developed on 301); 601 was
+# run with that rule's first version (limit fitted on scaled drops: a false engine alarm), which was then
+# changed: since then 401, 501 and 601 have been looked at too, and are not the report.
+OOD_SEED ?= 701
 ood: $(STAMP)
 	$(BIN)/durumi-fdi simulate --campaign ood -n 5 --seed $(OOD_SEED) --out $(OOD)/sim --workers 2
 	$(BIN)/durumi-fdi batch $(OOD)/sim -o $(OOD)/results --aircraft durumi2 \

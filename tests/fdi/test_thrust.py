@@ -238,8 +238,9 @@ def test_a_model_stored_without_the_short_means_judges_without_the_rough_air_rul
     from durumi_fdi.fdi.thrust import fit_from_data, training_data
 
     data = [training_data(card90.fly(seed=s), np.iinfo(np.int64).max) for s in range(100, 104)]
-    old = [{k: v for k, v in d.items() if k not in ("s", "s_t", "d_t")} for d in data]
+    old = [{k: v for k, v in d.items() if k not in ("s", "s_t")} for d in data]
     assert fit_from_data(data).air_base is not None and fit_from_data(old).air_base is None
+    assert fit_from_data(data).drop_limit == fit_from_data(old).drop_limit  # the scale only widens it
     rough = thrust_monitor(card90.fly(seed=21, turbulence="moderate"), fit_from_data(old))
     assert np.all(rough.air_scale == 1.0)
 

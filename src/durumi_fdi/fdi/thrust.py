@@ -407,7 +407,7 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     each regressor minus their baselines), so the flight keeps ``d_ax`` and ``D_x`` (at :data:`STORE_HZ`) to
     be judged under any model fitted without it, the regressors and ``a_x`` themselves for the fit, the
     short means ``s`` of ``a_x`` and the regressors (at :data:`AIR_STORE_HZ`, for the rough-air level under any
-    model), the times ``s_t``, ``d_t`` [s] of those rows, and the extremes of the model-free throttle-cut
+    model) with their times ``s_t`` [s], and the extremes of the model-free throttle-cut
     statistics. {} without the channels the monitor needs.
     """
     params = params or ThrustParams()
@@ -444,7 +444,7 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     cs = cut_series(flight, params)
     h = cs.complete & (cs.time_ns <= until_ns)
     out = {"x": np.round(ts.x[fit_idx], 6).tolist(), "ax": np.round(ts.ax[fit_idx], 6).tolist(),
-           "d": np.round(d[drop_idx], 6).tolist(), "d_t": secs(drop_idx),
+           "d": np.round(d[drop_idx], 6).tolist(),
            "s": np.round(sm[air_idx], 6).tolist(), "s_t": secs(air_idx),
            "cut_depth_max": float(np.nanmax(cs.depth[h])) if h.any() else None,
            "energy_change_min": float(np.nanmin(cs.energy_change[h])) if np.isfinite(cs.energy_change[h]).any()
@@ -452,21 +452,19 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     return out
 
 
-def _air(d: Mapping, b: np.ndarray, params: ThrustParams) -> tuple[np.ndarray, np.ndarray] | None:
-    """A flight's rough-air level under coefficients ``b``: at its ``s`` rows, and held at its ``d`` rows
-    (None: data stored without the short means)."""
-    if not d.get("s") or "d_t" not in d:
+def _air(d: Mapping, b: np.ndarray, params: ThrustParams) -> np.ndarray | None:
+    """A flight's rough-air level at its ``s`` rows under coefficients ``b`` (None: stored without them)."""
+    if not d.get("s"):
         return None
     sm = np.asarray(d["s"], float)
     t_s = np.round(np.asarray(d["s_t"], float) * 1e9).astype(np.int64)
-    level = thrust_air.air_level(t_s, sm[:, 0] - sm[:, 1:] @ b, params)
-    return level, _hold(t_s, level, np.round(np.asarray(d["d_t"], float) * 1e9).astype(np.int64))
+    return thrust_air.air_level(t_s, sm[:, 0] - sm[:, 1:] @ b, params)
 
 
 def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -> ThrustModel | None:
     """The normal model from the flights' training data (:func:`training_data`), with the limits of the
-    module doc (each flight's extreme under a model fitted without it, its drops divided by their rough-air
-    scale); None with too few flights."""
+    module doc (each flight's extreme under a model fitted without it) and the healthy flights' air level
+    (:mod:`.thrust_air`); None with too few flights."""
     params = params or ThrustParams()
     data = [d for d in data if d and d.get("x")]
     if len(data) < params.min_flights:
@@ -475,20 +473,16 @@ def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -
     ys = [np.asarray(d["ax"], float) for d in data]
     beta = _lstsq(xs, ys)
     resid = np.concatenate(ys) - np.vstack(xs) @ beta
-    judged = []  # (drops under the model without the flight, its air level at them)
-    airs: list[np.ndarray] = []
+    drops, airs = [], []
     for i, d in enumerate(data):
         if not d.get("d"):
             continue
         b_i = _lstsq([x for j, x in enumerate(xs) if j != i], [y for j, y in enumerate(ys) if j != i])
         m = np.asarray(d["d"], float)
+        drops.append(-float(np.min(m[:, 0] - m[:, 1:] @ b_i)))
         air = _air(d, b_i, params)
-        judged.append((m[:, 0] - m[:, 1:] @ b_i, None if air is None else air[1]))
-        if air is not None:
-            airs.append(air[0])
-    base = thrust_air.air_base(airs) if airs and all(a is not None for _, a in judged) else None
-    drops = [-float(np.min(dr / thrust_air.air_scale(np.full(len(dr), np.nan) if a is None else a, base, params)))
-             for dr, a in judged]
+        airs.append(air)
+    base = thrust_air.air_base(airs) if airs and all(a is not None for a in airs) else None
     falls = [float(d["cut_depth_max"]) for d in data if d.get("cut_depth_max") is not None]
     energy = [-float(d["energy_change_min"]) for d in data if d.get("energy_change_min") is not None]
     p_fa = params.false_alarm_probability
