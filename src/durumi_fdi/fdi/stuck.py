@@ -5,7 +5,8 @@ A trim measured at one flight condition is moved to the table's condition by the
 (:func:`durumi_fdi.fdi.trim_table.stuck_angle`: piecewise-linear, so angles between the table's rows
 interpolate); a combined condition's rows use the other stuck surface's angle. Without a table for the
 surface, the halves-balance rule of a split surface gives the angle. Angles are absolute (from neutral)
-whatever the table's frame.
+whatever the table's frame. The trim's uncertainty is the normal trim's scatter and the window mean's own
+standard error together (a short or gusty window's mean is not known to the reference's scatter).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from dataclasses import replace
 from durumi_fdi.fdi import conditions
 from durumi_fdi.fdi.params import DetectParams
 from durumi_fdi.fdi.reference import Reference
-from durumi_fdi.fdi.trim_monitor import TrimObservation
+from durumi_fdi.fdi.trim_monitor import TrimObservation, window_mean_se
 from durumi_fdi.fdi.trim_table import StuckEstimate, mirror_stuck_angle, relative_angle, stuck_angle
 
 
@@ -27,7 +28,7 @@ def _one(s: str, trims: Mapping[str, TrimObservation], ref: Reference, params: D
     if obs is None or s not in obs.trims:
         return StuckEstimate(math.nan, reason=f"no trim window measured the {s} trim")
     model = ref.trim.get(s)
-    sigma = model.std if model else math.nan
+    sigma = math.hypot(model.std, window_mean_se(obs, s, params.trim_correlation_s)) if model else math.nan
     lead = "" if obs.window.kind == "trim" else "; trim from the lead of an excitation window"
     table = ref.table(params.trim_table)
     if table is not None and table.has_trims(s):
