@@ -13,8 +13,8 @@ on healthy data (:func:`fit_thrust_model`):
   ``drop = mean(r, short) - mean(r, baseline)`` [m/s^2]. An engine that stops giving thrust makes ``drop``
   fall by about ``-T / m``; the alarm is ``drop < drop_limit``, a limit never closer to 0 than
   ``-min_drop`` (a deficit below 0.01 g is not an engine failure: :func:`deficit_limit`), and widened in
-  rough air by the flight's own scatter of the residual (:mod:`durumi_fdi.fdi.thrust_air`). The specific energy rate
-  ``V dV/dt + g dh/dt`` [W/kg] (airspeed slope over ``rate_window_s``, climb rate from ``/position``) is
+  rough air by the flight's own scatter of the residual (:mod:`durumi_fdi.fdi.thrust_air`). The specific
+  energy rate ``V dV/dt + g dh/dt`` [W/kg] (airspeed slope over ``rate_window_s``, climb rate from ``/position``) is
   computed beside it for review: the same quantity along the flight path, noisier (it is differentiated).
 * **Throttle cut** (how ALFA's engine failures were injected: the throttle servo output goes to idle
   while the autopilot's energy demand stays). The cut depth over the trailing ``cut_window_s`` is the
@@ -438,14 +438,12 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     drop_idx = np.flatnonzero(defined)[::step]
     air_idx = np.flatnonzero(keep & np.all(np.isfinite(sm), axis=1))[::max(1, int(round(1.0 / (AIR_STORE_HZ * dt))))]
 
-    def secs(idx: np.ndarray) -> list[float]:
-        return np.round((ts.time_ns[idx] - ts.time_ns[0]) * 1e-9, 3).tolist()
-
     cs = cut_series(flight, params)
     h = cs.complete & (cs.time_ns <= until_ns)
     out = {"x": np.round(ts.x[fit_idx], 6).tolist(), "ax": np.round(ts.ax[fit_idx], 6).tolist(),
            "d": np.round(d[drop_idx], 6).tolist(),
-           "s": np.round(sm[air_idx], 6).tolist(), "s_t": secs(air_idx),
+           "s": np.round(sm[air_idx], 6).tolist(),
+           "s_t": np.round((ts.time_ns[air_idx] - ts.time_ns[0]) * 1e-9, 3).tolist(),
            "cut_depth_max": float(np.nanmax(cs.depth[h])) if h.any() else None,
            "energy_change_min": float(np.nanmin(cs.energy_change[h])) if np.isfinite(cs.energy_change[h]).any()
            else None}
@@ -480,8 +478,7 @@ def fit_from_data(data: Sequence[Mapping], params: ThrustParams | None = None) -
         b_i = _lstsq([x for j, x in enumerate(xs) if j != i], [y for j, y in enumerate(ys) if j != i])
         m = np.asarray(d["d"], float)
         drops.append(-float(np.min(m[:, 0] - m[:, 1:] @ b_i)))
-        air = _air(d, b_i, params)
-        airs.append(air)
+        airs.append(_air(d, b_i, params))
     base = thrust_air.air_base(airs) if airs and all(a is not None for a in airs) else None
     falls = [float(d["cut_depth_max"]) for d in data if d.get("cut_depth_max") is not None]
     energy = [-float(d["energy_change_min"]) for d in data if d.get("energy_change_min") is not None]
