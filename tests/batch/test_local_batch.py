@@ -115,7 +115,7 @@ def test_other_parameters_make_every_log_run_again(tmp_path, make_logs):
 
 
 def test_ctrl_c_stops_the_batch_writes_the_summary_and_journals_no_false_failure(tmp_path, make_logs):
-    make_logs(tmp_path / "in", 10, rows=3000)
+    make_logs(tmp_path / "in", 40, rows=3000)  # enough that a loaded machine cannot finish before the signal
     journal = tmp_path / "out" / "batch.jsonl"
     cli = os.path.join(os.path.dirname(sys.executable), "durumi-fdi")
     proc = subprocess.Popen([cli, "batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--workers", "2",
@@ -130,5 +130,5 @@ def test_ctrl_c_stops_the_batch_writes_the_summary_and_journals_no_false_failure
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err.decode()
     s = json.loads(out)
-    assert s["interrupted"] and s["failed"] == 0 and s["ok"] == len(read_journal(journal)) < 10
+    assert s["interrupted"] and s["failed"] == 0 and s["ok"] == len(read_journal(journal)) < 40
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["interrupted"]
