@@ -13,6 +13,8 @@ from click.testing import CliRunner
 
 from durumi_fdi.cli import main
 from durumi_fdi.errors import ConfigError
+from durumi_fdi.estimate.types import Window
+from durumi_fdi.fdi.trim_monitor import TrimObservation, check_trim
 from durumi_fdi.jobs.detect import default_reference_path
 from durumi_fdi.jobs.ingest import ingest
 from durumi_fdi.model import onboard_log
@@ -20,7 +22,7 @@ from durumi_fdi.model.aircraft import load_aircraft
 from durumi_fdi.model.campaign import write_flight
 from durumi_fdi.model.excitation import Excitation
 from durumi_fdi.model.faults import Fault
-from durumi_fdi.model.onboard import OnboardConfig, onboard_summary
+from durumi_fdi.model.onboard import OnboardConfig, check_floors, onboard_summary
 from durumi_fdi.model.onboard_params import OnboardParams, load_onboard_params
 from durumi_fdi.model.simulate import FlightPlan, simulate_flight
 
@@ -138,7 +140,30 @@ def test_onboard_parameters_refuse_unknown_keys(tmp_path):
     p.write_text("[trim_check]\nwindow = 2.0\n")
     with pytest.raises(ConfigError, match="trim_check.window"):
         load_onboard_params(p)
-    assert load_onboard_params() == OnboardParams(check_period_s=0.02)
+    p = load_onboard_params()
+    assert p == OnboardParams(check_period_s=0.02, limit_floor_deg=p.limit_floor_deg)
+    assert set(p.limit_floor_deg) == {"elevator", "aileron", "rudder"}
+
+
+def test_the_check_limit_does_not_dip_below_the_rate_floor_when_the_window_is_quiet(cfg):
+    ref, p, dp = cfg.load()
+    floors = check_floors(p, dp)
+    m = ref.trim["rudder"]
+    dev = 0.5 * (m.limit_factor(dp.trim_k_sigma) * m.std + floors["rudder"])  # between the two
+    win = Window(0, 2_000_000_000, "trim", "none", {})
+    obs = TrimObservation(win, {"rudder": m.mean + dev}, {"rudder": 1e-5}, math.nan, 22.0, math.nan)
+    alone = check_trim(obs, ref.trim, {s: math.radians(v) for s, v in dp.trim_limit_deg.items()},
+                       dp.trim_k_sigma, dp.trim_correlation_s)
+    floored = check_trim(obs, ref.trim, floors, dp.trim_k_sigma, dp.trim_correlation_s)
+    assert alone[0].flagged and not floored[0].flagged and floored[0].limit == floors["rudder"]
+    assert all(floors[s] >= math.radians(v) for s, v in dp.trim_limit_deg.items())
+
+
+def test_a_floor_below_zero_is_refused(tmp_path):
+    p = tmp_path / "onboard.toml"
+    p.write_text("[trim_check]\nlimit_floor_deg = { rudder = -1.0 }\n")
+    with pytest.raises(ConfigError, match="limit_floor_deg"):
+        load_onboard_params(p)
 
 
 def test_simulate_onboard_fdi_writes_the_delays_to_the_manifest(tmp_path):

@@ -68,11 +68,14 @@ SURFACE_ACTUATORS = {"elevator": (0, 1), "aileron": (2, 3), "rudder": (4, 5)}
 
 @dataclass(frozen=True)
 class OnboardConfig:
-    """What the onboard loop needs besides the flight: the reference library (path) and its parameters."""
+    """What the onboard loop needs besides the flight: the reference library (path) and its parameters.
+    ``trace``: keep every trim check's deviation in the truth sidecar (``onboard_fdi.checks``, for
+    :mod:`durumi_fdi.model.onboard_scatter`; not written by ``simulate``)."""
 
     reference: str
     params: OnboardParams | None = None
     detect_params: DetectParams | None = None
+    trace: bool = False
 
     def load(self) -> tuple[Reference, OnboardParams, DetectParams]:
         p = Path(self.reference)
@@ -145,7 +148,7 @@ class OnboardFdi:
         self.onboard: list[Excitation] = []
         self.dropped: list[Excitation] = []
         self.limits = [(aircraft.actuators[a].min_rad, aircraft.actuators[a].max_rad) for a in ACTUATORS]
-        self.trim_limits = {s: math.radians(v) for s, v in self.dp.trim_limit_deg.items()}
+        self.trim_limits = check_floors(self.p, self.dp)
         self.buf = {f: np.full(self.n, np.nan) for f in FIELDS}
         self.vd = np.full(self.n, np.nan)  # climb rate, down + [m/s]: steadiness of the stuck-angle reading
         seg = load_segment_params(profile="simulated")
@@ -172,6 +175,7 @@ class OnboardFdi:
         self.last_trim_decision = -10 ** 9
         self.cur = {"alarm": 0, "excitation": 0}
         self.margin: dict[str, float] = {}
+        self.trace: dict[str, list[tuple[float, float]]] | None = {} if cfg.trace else None
 
     def _steps(self, seconds: float) -> int:
         return int(round(seconds / self.dt))
@@ -228,7 +232,10 @@ class OnboardFdi:
             "params": self.p.to_dict(), "events": [ev.to_json(int(self.t_ns[0])) for ev in self.events],
             "dropped_card_windows": [w.to_json() for w in self.dropped],
             "max_deviation_ratio": {s: round(v, 4) for s, v in self.margin.items()},
+            "limit_floor_deg": {s: round(math.degrees(v), 4) for s, v in self.trim_limits.items()},
         }
+        if self.trace is not None:
+            truth["onboard_fdi"]["checks"] = self.trace
 
     # -- trim check -----------------------------------------------------------------------------------
     def _observation(self, k0: int, k1: int, surfaces: tuple[str, ...]) -> TrimObservation:
@@ -264,6 +271,8 @@ class OnboardFdi:
         if not self.alarmed:
             for c in checks:  # the healthy margin: how close the checks came to the limit before any alarm
                 self.margin[c.surface] = max(self.margin.get(c.surface, 0.0), abs(c.deviation) / c.limit)
+                if self.trace is not None:
+                    self.trace.setdefault(c.surface, []).append((float(self.t[k]), c.deviation))
         explained = set(_surfaces(self.decision.fault_class)) if self.decision and \
             self.decision.status == "isolated" else set()
         new = [c for c in checks if c.flagged and c.surface not in self.alarmed]
@@ -410,6 +419,16 @@ class OnboardFdi:
                                      f"condition {d.condition}", d))
             self.logged = d
         self.decision = d
+
+
+def check_floors(p: OnboardParams, dp: DetectParams) -> dict[str, float]:
+    """Per-surface floor of the onboard check's limit [rad]: ``detect.toml``'s floor raised to
+    ``onboard.toml``'s (the level for its false-alarm rate per flight hour, :mod:`durumi_fdi.model.onboard_scatter`),
+    so that the window's own small spread cannot shrink the limit below it."""
+    out = {s: math.radians(v) for s, v in dp.trim_limit_deg.items()}
+    for s, v in p.limit_floor_deg.items():
+        out[s] = max(out.get(s, 0.0), math.radians(v))
+    return out
 
 
 def _own(e: WindowEstimate, known_ns: int) -> WindowEstimate:

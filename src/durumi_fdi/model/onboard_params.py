@@ -14,7 +14,8 @@ from durumi_fdi.resources import pipeline_dir
 
 _TABLES = {
     "trim_check": {"window_s": "trim_window_s", "check_period_s": "check_period_s", "max_bank_deg": "max_bank_deg",
-                   "settle_s": "settle_s"},
+                   "settle_s": "settle_s", "false_alarms_per_hour": "false_alarms_per_hour",
+                   "limit_floor_deg": "limit_floor_deg"},
     "excitation": {"start_delay_s": "start_delay_s", "input": "input", "duration_s": "duration_s",
                    "amplitude_deg": "amplitude_deg", "band_hz": "band_hz", "limit_margin_deg": "limit_margin_deg",
                    "min_amplitude_deg": "min_amplitude_deg", "max_attempts": "max_attempts"},
@@ -30,6 +31,8 @@ class OnboardParams:
     check_period_s: float = 0.5
     max_bank_deg: float = 15.0
     settle_s: float = 5.0
+    false_alarms_per_hour: float = 0.02
+    limit_floor_deg: dict[str, float] = field(default_factory=dict)
     start_delay_s: float = 0.5
     input: str = "multisine"
     duration_s: float = 15.0
@@ -78,6 +81,12 @@ def _check(p: OnboardParams) -> None:
         v = getattr(p, name)
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive number, got {v!r}")
+    if not (isinstance(p.false_alarms_per_hour, int | float) and p.false_alarms_per_hour > 0):
+        raise ValueError(f"trim_check.false_alarms_per_hour must be positive, got {p.false_alarms_per_hour!r}")
+    v = p.limit_floor_deg
+    if not set(v) <= {"elevator", "aileron", "rudder"} or not all(
+            isinstance(x, int | float) and math.isfinite(x) and x >= 0 for x in v.values()):
+        raise ValueError(f"trim_check.limit_floor_deg takes elevator, aileron, rudder >= 0 deg, got {v!r}")
     if p.input not in INPUTS:
         raise ValueError(f"excitation.input must be one of {INPUTS}, got {p.input!r}")
     if set(p.amplitude_deg) != {"elevator", "aileron", "rudder"}:
