@@ -9,6 +9,24 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def quoted(text: str, limit: int = 40) -> str:
+    """``text`` from an input file as an error shows it: quoted, at most ``limit`` characters of quotation
+    (escapes included) and its length said when cut, so that a damaged cell or header cannot turn one error
+    line into megabytes.
+
+    >>> quoted("abc")
+    "'abc'"
+    >>> quoted("a" * 50, limit=8)
+    "'aaaaaa'... (50 characters)"
+    """
+    if len(repr(text)) <= limit:
+        return repr(text)
+    cut = text[:limit]
+    while cut and len(repr(cut)) > limit:
+        cut = cut[:-1]
+    return f"{cut!r}... ({len(text)} characters)"
+
+
 class DurumiError(Exception):
     """Root of every error this package raises on purpose.
 

@@ -16,7 +16,6 @@ from hypothesis import strategies as st
 
 SAMPLE = {"derandomize": True, "deadline": None, "database": None, "print_blob": True,
           "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large]}
-CSVLOG = "csvlog: fixed on branch csvmap"
 
 
 def _copy(seed: Seed, damage: Damage, work: Path) -> Path:
@@ -108,7 +107,6 @@ def test_csv_with_damaged_bytes(sim_seed, damage):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=CSVLOG)  # a '"' from a bit flip: polars ComputeError; NULs echoed in the error
 @settings(max_examples=1500, **SAMPLE)
 @given(damage=byte_damage())
 def test_csv_with_damaged_bytes_sweep(sim_seed, damage):

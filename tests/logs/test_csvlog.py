@@ -239,3 +239,13 @@ def test_a_canonical_column_without_unit_is_an_error_without_a_map(tmp_path, log
     bad = _write(tmp_path / "nounit.csv", [*lines[:2], lines[2].replace("alpha[rad]", "alpha"), *lines[3:]])
     with pytest.raises(LogFormatError, match=r"line 3: column 'alpha' has no unit in brackets, e.g. 'alpha\[rad\]'"):
         read_csv_log(bad)
+
+
+def test_a_huge_damaged_cell_is_quoted_short_in_its_one_error_line(tmp_path, log):
+    lines = _lines(log)
+    row = lines[10].split(",")
+    row[3] = "\x00" * 100_000  # a run of NULs, as a damaged disk block leaves in a cell
+    bad = _write(tmp_path / "nul.csv", [*lines[:10], ",".join(row), *lines[11:]])
+    msg = _cli_error(tmp_path, bad)
+    assert "line 11, column 'beta': not a number: '\\x00" in msg and "(100000 characters)" in msg
+    assert len(msg) < 300 and "\n" not in msg.strip()

@@ -39,7 +39,7 @@ import numpy as np
 import polars as pl
 
 from durumi_fdi import names
-from durumi_fdi.errors import LogFormatError
+from durumi_fdi.errors import LogFormatError, quoted
 from durumi_fdi.flight import Channel, FileBytes, Flight
 from durumi_fdi.logs import truth as truth_mod
 from durumi_fdi.logs._canonical import SourceReport
@@ -166,7 +166,7 @@ def read_csv_log(path: str | Path, aircraft: object | None = None, column_map: s
     header = Header.parse(header_text)
     dup = header.duplicate()
     if dup is not None:
-        raise LogFormatError(f"column {dup[0]!r} appears twice in the header (columns {dup[1]} and {dup[2]})",
+        raise LogFormatError(f"column {quoted(dup[0])} appears twice in the header (columns {dup[1]} and {dup[2]})",
                              path=path, place=f"line {head_line}")
     layout = resolve(cmap, header, path, head_line)
     report = SourceReport("csv", path, READER_VERSION)
@@ -225,8 +225,8 @@ def read_csv_log(path: str | Path, aircraft: object | None = None, column_map: s
 def _extra_si(v: np.ndarray, name: str, unit: str | None, path: Path, head_line: int) -> np.ndarray:
     factor = si_factor(unit or EXTRA_COLUMNS[name], EXTRA_COLUMNS[name])
     if factor is None:
-        raise LogFormatError(f"unit {unit!r} of column '{name}' is not a unit of {EXTRA_COLUMNS[name]}", path=path,
-                             place=f"line {head_line}")
+        raise LogFormatError(f"unit {quoted(unit)} of column '{name}' is not a unit of {EXTRA_COLUMNS[name]}",
+                             path=path, place=f"line {head_line}")
     return v * factor
 
 
@@ -328,8 +328,8 @@ def _read_values(text: TextBlocks, first_row: int, stop: int, header: Header, la
     for j in used:
         if j in not_number:
             row, cell = not_number[j]
-            raise LogFormatError(f"not a number: {cell!r}", path=path,
-                                 place=f"line {first_line + row}, column '{header.names[j]}'")
+            raise LogFormatError(f"not a number: {quoted(cell)}", path=path,
+                                 place=f"line {first_line + row}, column {quoted(header.names[j])}")
     for f, src in layout.sources.items():
         conv = converters[f]
         if isinstance(conv, LogFormatError):
@@ -397,7 +397,8 @@ def _si_converter(src: Source, path: Path, head_line: int, aircraft: object | No
     if factor is None:
         known = ", ".join(accepted_units(si_unit)) or si_unit
         hint = "" if src.unit in UNITS else " (unknown unit)"
-        problem = f"unit {src.unit!r} of column '{src.field}' is not a unit of {si_unit}{hint}; use one of {known}"
+        problem = (f"unit {quoted(src.unit)} of column '{src.field}' is not a unit of {si_unit}{hint}; "
+                   f"use one of {known}")
         if where is None and src.index is not None:
             where = f"line {head_line}, column '{fm.column}'"
         raise LogFormatError(problem, path=path, place=where)
@@ -442,7 +443,7 @@ def _implausible_time(step_s: float, src: Source) -> str:
     likely = [u for u in ("s", "ms", "us", "ns") if 1e-3 <= raw_step * UNITS[u][1] <= 0.5 and u != src.unit]
     where = f"the column map's {src.how.key}" if src.mapped else "the header"
     fix = f"; it probably holds {likely[0]}: fix the unit in {where}" if likely else ""
-    return (f"implausible time unit {src.unit!r}: the median sample interval is {step_s:.3g} s "
+    return (f"implausible time unit {quoted(src.unit)}: the median sample interval is {step_s:.3g} s "
             f"({1.0 / step_s:.3g} Hz), outside {PLAUSIBLE_DT_S[0]:g}..{PLAUSIBLE_DT_S[1]:g} s{fix}")
 
 
