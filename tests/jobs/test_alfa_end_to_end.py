@@ -75,10 +75,12 @@ def test_without_the_surface_outputs_the_faults_are_still_found_and_never_on_a_h
     assert s["engine_detection_rate"] == 1.0
     # why the aileron is slow (docs/alfa-results.md): 5 s after the onset its roll loop holds less gain-loss
     # evidence than some healthy 5-s stretch, so no threshold could alarm that early without a false alarm
+    from durumi_fdi.fdi.reference import load_reference
     from durumi_fdi.jobs.detect import default_reference_path
     from durumi_fdi.validation.onset_evidence import flight_evidence
 
-    ev = [flight_evidence(m, default_reference_path("carbon_z_t28"), (5.0,))
+    ref = load_reference(default_reference_path("carbon_z_t28"))
+    ev = [flight_evidence(m, ref, (5.0,))
           for m in sorted((tmp_path / "nso").glob("*.mcap"))]
     healthy = max(e.healthy_max["roll"][5.0] for e in ev)
     ailerons = [e for e in ev if e.axis == "roll"]

@@ -54,6 +54,7 @@ from durumi_fdi.fdi import thrust_air
 from durumi_fdi.fdi.monitor_params import ThrustParams
 from durumi_fdi.flight import Channel, Flight
 from durumi_fdi.model.atmosphere import G0, RHO0
+from durumi_fdi.segment.causal import trailing_time_mean
 
 TARGET = "engine"
 THRUST_DEFICIT = "thrust_deficit"
@@ -105,20 +106,6 @@ def _hold(t_src: np.ndarray, v: np.ndarray, t: np.ndarray) -> np.ndarray:
         return np.full(len(t), np.nan)
     i = np.searchsorted(t_src, t, side="right") - 1
     return np.where(i >= 0, np.asarray(v, float)[np.clip(i, 0, None)], np.nan)
-
-
-def _trailing_mean(t: np.ndarray, v: np.ndarray, width_ns: int, lag_ns: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Mean of the finite ``v`` over ``(t - lag - width, t - lag]`` and the time that window covers [ns]."""
-    good = np.isfinite(v)
-    c = np.concatenate([[0.0], np.cumsum(np.where(good, v, 0.0))])
-    k = np.concatenate([[0], np.cumsum(good)])
-    i1 = np.searchsorted(t, t - lag_ns, side="right")
-    i0 = np.searchsorted(t, t - lag_ns - width_ns, side="right")
-    n = k[i1] - k[i0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(n > 0, (c[i1] - c[i0]) / np.maximum(n, 1), np.nan)
-    covered = np.clip((t - lag_ns) - np.maximum(t[0], t - lag_ns - width_ns), 0, None) if len(t) else t
-    return mean, np.where(n > 0, covered, 0)
 
 
 def _trailing_slope(t: np.ndarray, v: np.ndarray, width_ns: int) -> np.ndarray:
@@ -265,8 +252,9 @@ def drop_series(ts: ThrustSeries, coefficients: Sequence[float], params: ThrustP
     """Residual ``r`` [m/s^2], its short mean, and ``drop`` (short mean minus the baseline; NaN until the
     baseline covers ``min_baseline_s``)."""
     r = np.where(ts.ok, ts.ax - ts.x @ np.asarray(coefficients, float), np.nan)
-    short, _ = _trailing_mean(ts.time_ns, r, int(params.residual_window_s * 1e9))
-    base, covered = _trailing_mean(ts.time_ns, r, int(params.baseline_window_s * 1e9), int(params.baseline_gap_s * 1e9))
+    short, *_ = trailing_time_mean(ts.time_ns, r, int(params.residual_window_s * 1e9))
+    base, covered, _ = trailing_time_mean(ts.time_ns, r, int(params.baseline_window_s * 1e9),
+                                          int(params.baseline_gap_s * 1e9))
     drop = np.where(covered >= params.min_baseline_s * 1e9, short - base, np.nan)
     return r, short, drop
 
@@ -427,8 +415,8 @@ def training_data(flight: Flight, until_ns: int, params: ThrustParams | None = N
     covered = None
     for j in range(cols.shape[1]):
         v = np.where(ts.ok, cols[:, j], np.nan)
-        sm[:, j], _ = _trailing_mean(ts.time_ns, v, short)
-        b, cov = _trailing_mean(ts.time_ns, v, base_w, gap)
+        sm[:, j], *_ = trailing_time_mean(ts.time_ns, v, short)
+        b, cov, _ = trailing_time_mean(ts.time_ns, v, base_w, gap)
         d[:, j] = sm[:, j] - b
         covered = cov
     defined = keep & (covered >= params.min_baseline_s * 1e9) & np.all(np.isfinite(d), axis=1)

@@ -24,17 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from durumi_fdi.fdi.monitor_params import ThrustParams
-
-
-def _trailing_sums(t: np.ndarray, v: np.ndarray, width_ns: int, lag_ns: int) -> tuple[np.ndarray, ...]:
-    good = np.isfinite(v)
-    shift = v[good][0] if good.any() else 0.0  # the variance is shift-free; this keeps the sums small
-    vv = np.where(good, v - shift, 0.0)
-    c1, c2 = (np.concatenate([[0.0], np.cumsum(a)]) for a in (vv, vv * vv))
-    k = np.concatenate([[0], np.cumsum(good)])
-    i1 = np.searchsorted(t, t - lag_ns, side="right")
-    i0 = np.searchsorted(t, t - lag_ns - width_ns, side="right")
-    return k[i1] - k[i0], c1[i1] - c1[i0], c2[i1] - c2[i0]
+from durumi_fdi.segment.causal import trailing_time_mean
 
 
 def air_level(t_ns: np.ndarray, short: np.ndarray, params: ThrustParams) -> np.ndarray:
@@ -44,11 +34,12 @@ def air_level(t_ns: np.ndarray, short: np.ndarray, params: ThrustParams) -> np.n
     if len(t) == 0:
         return np.zeros(0)
     width, lag = int(params.baseline_window_s * 1e9), int(params.baseline_gap_s * 1e9)
-    n, s1, s2 = _trailing_sums(t, np.asarray(short, float), width, lag)
-    covered = (t - lag) - np.maximum(t[0], t - lag - width)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = s1 / n
-        level = np.sqrt(np.maximum(s2 / n - mean * mean, 0.0))
+    v = np.asarray(short, float)
+    good = np.isfinite(v)
+    xc = v - (v[good][0] if good.any() else 0.0)  # the variance is shift-free; this keeps the sums small
+    mean, covered, n = trailing_time_mean(t, xc, width, lag)
+    square, *_ = trailing_time_mean(t, xc * xc, width, lag)
+    level = np.sqrt(np.maximum(square - mean * mean, 0.0))
     return np.where((n >= 3) & (covered >= params.min_baseline_s * 1e9), level, np.nan)
 
 

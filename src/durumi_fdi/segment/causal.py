@@ -1,4 +1,5 @@
-"""Trailing (causal) statistics and filters on a uniform grid: the value at sample ``i`` uses samples ``<= i``.
+"""Trailing (causal) statistics and filters on a uniform grid: the value at sample ``i`` uses samples ``<= i``
+(:func:`trailing_time_mean`: over a time window, on any increasing time stamps).
 
 Every function is prefix-stable: its output on ``x[:k]`` equals the first ``k`` values of its output on
 ``x``, bit for bit (sequential sums, sequential IIR filters, windows that never reach past ``i``). The
@@ -27,6 +28,23 @@ def trailing_mean(x: np.ndarray, win: int) -> np.ndarray:
     cnt = k[i] - k[j]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(cnt > 0, (c[i] - c[j]) / np.maximum(cnt, 1) + ref, np.nan)
+
+
+def trailing_time_mean(t_ns: np.ndarray, v: np.ndarray, width_ns: int, lag_ns: int = 0
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over ``(t - lag - width, t - lag]`` of increasing time stamps ``t_ns`` [ns]: the mean of the finite ``v``,
+    the time that window covers [ns] (0 where it holds none) and how many finite samples it holds."""
+    t = t_ns
+    good = np.isfinite(v)
+    c = np.concatenate([[0.0], np.cumsum(np.where(good, v, 0.0))])
+    k = np.concatenate([[0], np.cumsum(good)])
+    i1 = np.searchsorted(t, t - lag_ns, side="right")
+    i0 = np.searchsorted(t, t - lag_ns - width_ns, side="right")
+    n = k[i1] - k[i0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n > 0, (c[i1] - c[i0]) / np.maximum(n, 1), np.nan)
+    covered = np.clip((t - lag_ns) - np.maximum(t[0], t - lag_ns - width_ns), 0, None) if len(t) else t
+    return mean, np.where(n > 0, covered, 0), n
 
 
 def trailing_std(x: np.ndarray, win: int) -> np.ndarray:

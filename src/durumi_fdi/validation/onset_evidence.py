@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from durumi_fdi.fdi.groundtruth import flight_truth
-from durumi_fdi.fdi.reference import load_reference
+from durumi_fdi.fdi.reference import Reference, load_reference
 from durumi_fdi.fdi.response.features import excluded, gates
 from durumi_fdi.fdi.response.loop import gain_llr
 from durumi_fdi.fdi.response.monitor import designed_excitation
@@ -55,12 +55,12 @@ def _window_max(x: np.ndarray, n: int) -> float:
     return float(np.max(c[n:] - c[:-n])) if len(x) > n else -math.inf
 
 
-def flight_evidence(path: str | Path, reference_path: str | Path,
+def flight_evidence(path: str | Path, reference: Reference,
                     horizons: Sequence[float] = HORIZONS_S) -> FlightEvidence:
-    """The evidence of one ``batch`` output MCAP under its leave-one-recording-out reference."""
+    """The evidence of one ``batch`` output MCAP under its leave-one-recording-out derivation of ``reference``."""
     fl = read_flight(path)
     truth = flight_truth(fl, str(path))
-    ref = load_reference(reference_path).for_flight(flight_key(fl), flight_group(fl))
+    ref = reference.for_flight(flight_key(fl), flight_group(fl))
     model = ref.models["response"]
     p = model.params
     sig = loop_signals(fl, p.grid_hz)
@@ -104,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--aircraft", default="carbon_z_t28", help="aircraft whose shipped reference to use")
     ap.add_argument("--reference", type=Path, default=None, help="reference library (default: the aircraft's)")
     a = ap.parse_args(argv)
-    ref = a.reference or default_reference_path(a.aircraft)
+    ref = load_reference(a.reference or default_reference_path(a.aircraft))
     print(table([flight_evidence(p, ref) for p in sorted(a.mcaps)]))
     print("\n(bold: above the healthy maximum, i.e. a windowed-sum threshold could alarm by then)")
     return 0
